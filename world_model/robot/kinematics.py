@@ -1,0 +1,209 @@
+"""M0609 + RG2 kinematics on placo: forward kinematics, Jacobians and inverse kinematics over all 8 branches.
+
+IK: a closed-form solve of the ideal arm (spherical wrist, shoulder offset d2) gives one seed per Doosan
+solution space; placo's solver then polishes each seed on the real model (the vendor's rounded pi/2 leaves
+the ideal model 0.2 mm off), under the software joint limits. Seeding per branch makes the result complete
+and fast (a few placo iterations per branch instead of a blind multi-start search).
+
+Solution-space code (DRL manual bit layout, see reference/m0609/ros2_interface.md): bit 2 shoulder
+(0: wrist centre in front of J1, 1: behind), bit 1 elbow (1: above), bit 0 wrist (1: flipped, J5 < 0).
+Home [0, 0, 90, 0, 90, 0] deg is solution space 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import placo
+
+from world_model.robot.joint_limits import DEFAULT_LIMITS, JOINT_NAMES, JointLimits
+from world_model.robot.posx import rot_x, rot_z
+
+URDF_PATH = Path(__file__).with_name("m0609_rg2.urdf")
+FINGER_JOINTS: tuple[str, str] = ("rg2_finger_left_joint", "rg2_finger_right_joint")
+
+# Ideal-model lengths from the URDF (m), for the closed-form seed.
+D1, D2, A3, D4, D6 = 0.1345, 0.0062, 0.411, 0.368, 0.121
+TCP_OFFSET = 0.195  # flange to TCP along the flange z axis; equals tooling.RG2.flange_to_tcp (tested)
+
+
+@dataclass(frozen=True, slots=True)
+class IKSolution:
+    """One joint solution (rad) for a target pose, its Doosan solution space (0-7) and its residual."""
+
+    q: np.ndarray
+    sol_space: int
+    position_error: float
+    rotation_error: float
+
+
+def solution_space(q: np.ndarray) -> int:
+    """Doosan solution-space code (0-7) of a joint configuration, from the geometry of the ideal arm."""
+    q1, q2, q3, q4, q5, q6 = (float(v) for v in q)
+    reach = A3 * math.sin(q2) + D4 * math.sin(q2 + q3)  # wrist centre along link_1 x, in the arm plane
+    shoulder = 1 if reach < 0 else 0
+    elbow = 1 if (q3 > 0) != bool(shoulder) else 0
+    wrist = 1 if math.sin(q5) < 0 else 0
+    return shoulder * 4 + elbow * 2 + wrist
+
+
+def _wrap_near(q: np.ndarray, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+    """The 2*pi-equivalent of q nearest `reference` inside [lower, upper]; None if none fits."""
+    out = q + 2.0 * np.pi * np.round((reference - q) / (2.0 * np.pi))
+    for i in range(len(out)):
+        while out[i] < lower[i]:
+            out[i] += 2.0 * np.pi
+        while out[i] > upper[i]:
+            out[i] -= 2.0 * np.pi
+        if out[i] < lower[i]:
+            return None
+    return out
+
+
+# Rz(-pi/2) Ry(-pi/2): the fixed rotation from link_1 to link_2 at q2 = 0 (ideal model).
+_M12 = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+_RX90_T = rot_x(np.pi / 2).T
+
+
+def analytic_seeds(flange: np.ndarray, q4_hint: float = 0.0) -> dict[int, np.ndarray]:
+    """Closed-form IK of the ideal M0609 for a flange pose: {solution space: q} for every reachable branch."""
+    rot = flange[:3, :3]
+    wx, wy, wz = (flange[:3, 3] - D6 * rot[:, 2]).tolist()
+    r = math.hypot(wx, wy)
+    seeds: dict[int, np.ndarray] = {}
+    if r < D2:
+        return seeds  # wrist centre inside the offset cylinder around J1: no shoulder solution
+    phi = math.atan2(wy, wx)
+    off = math.asin(D2 / r)
+    v = wz - D1
+    for shoulder, q1 in ((0, phi - off), (1, phi - math.pi + off)):
+        u = wx * math.cos(q1) + wy * math.sin(q1)
+        cos_q3 = (u * u + v * v - A3 * A3 - D4 * D4) / (2.0 * A3 * D4)
+        if abs(cos_q3) > 1.0:
+            continue
+        r01 = rot_z(q1) @ _M12
+        for elbow_up in (1, 0):
+            q3 = math.acos(cos_q3) * (1.0 if elbow_up != shoulder else -1.0)
+            q2 = math.atan2(u, v) - math.atan2(D4 * math.sin(q3), A3 + D4 * math.cos(q3))
+            # R03 = Rz(q1) M12 Rz(q2 + q3 + pi/2); the wrist then is Rz(q4) Ry(q5) Rz(q6).
+            w = (_RX90_T @ (r01 @ rot_z(q2 + q3 + math.pi / 2)).T @ rot).tolist()
+            sin_b = math.hypot(w[0][2], w[1][2])
+            b = math.atan2(sin_b, w[2][2])
+            if sin_b < 1e-9:
+                a = q4_hint
+                c = math.atan2(w[1][0], w[0][0]) - a
+            else:
+                a = math.atan2(w[1][2], w[0][2])
+                c = math.atan2(w[2][1], -w[2][0])
+            seeds[shoulder * 4 + elbow_up * 2] = np.array([q1, q2, q3, a, b, c])
+            seeds[shoulder * 4 + elbow_up * 2 + 1] = np.array([q1, q2, q3, a + math.pi, -b, c + math.pi])
+    return seeds
+
+
+def rotation_angle(rotation: np.ndarray) -> float:
+    """Angle (rad) of a rotation matrix, accurate near 0 (arccos of the trace alone is not)."""
+    r = rotation
+    sin_angle = 0.5 * math.sqrt((r[2, 1] - r[1, 2]) ** 2 + (r[0, 2] - r[2, 0]) ** 2 + (r[1, 0] - r[0, 1]) ** 2)
+    return math.atan2(sin_angle, (r[0, 0] + r[1, 1] + r[2, 2] - 1.0) / 2.0)
+
+
+class M0609Kinematics:
+    """FK, Jacobians and IK of the M0609 + RG2 on placo; not thread-safe (one placo model per instance)."""
+
+    def __init__(self, limits: JointLimits = DEFAULT_LIMITS, urdf_path: Path = URDF_PATH) -> None:
+        self.limits = limits
+        self.robot = placo.RobotWrapper(str(urdf_path), placo.Flags.ignore_collisions)
+        self._q = self.robot.state.q.copy()
+        self._arm = slice(7, 13)
+        self._fingers = slice(13, 15)
+        self._soft = (limits.soft_lower, limits.soft_upper)
+        lo, hi = self._soft
+        for name, low, high in zip(JOINT_NAMES, lo, hi, strict=True):
+            self.robot.set_joint_limits(name, float(low), float(high))
+        self.solver = placo.KinematicsSolver(self.robot)
+        self.solver.mask_fbase(True)
+        for name in FINGER_JOINTS:
+            self.solver.mask_dof(name)
+        self.solver.enable_joint_limits(True)
+        self._task = self.solver.add_frame_task("tcp", np.eye(4))
+        self._task.configure("tcp", "soft", 1.0, 1.0)
+        self.solver.add_regularization_task(1e-6)
+
+    @cached_property
+    def frame_names(self) -> tuple[str, ...]:
+        """Every frame of the model."""
+        return tuple(self.robot.frame_names())
+
+    def _set(self, q: np.ndarray, finger_half_opening: float = 0.0) -> None:
+        self.robot.state.q[self._arm] = q
+        self.robot.state.q[self._fingers] = finger_half_opening
+        self.robot.update_kinematics()
+
+    def fk(self, q, frame: str = "tcp") -> np.ndarray:
+        """4x4 pose of `frame` (default the TCP; 'link_6' is the flange) in the base frame."""
+        self._set(np.asarray(q, dtype=float))
+        return np.array(self.robot.get_T_world_frame(frame))
+
+    def frame_poses(self, q, frames: tuple[str, ...], finger_half_opening: float = 0.0) -> list[np.ndarray]:
+        """Poses of several frames at q (fingers at the given half opening, m), one kinematics update."""
+        self._set(np.asarray(q, dtype=float), finger_half_opening)
+        return [self.robot.get_T_world_frame(f) for f in frames]
+
+    def jacobian(self, q, frame: str = "tcp") -> np.ndarray:
+        """6x6 Jacobian [linear; angular] of `frame` in base-aligned axes at the frame origin."""
+        self._set(np.asarray(q, dtype=float))
+        return np.array(self.robot.frame_jacobian(frame, "local_world_aligned"))[:, 6:12]
+
+    def refine(self, target: np.ndarray, seed: np.ndarray, iterations: int = 30, tol: float = 1e-10):
+        """Polish a seed with placo's solver toward the TCP target; returns (q, position err m, angle err rad)."""
+        state = self.robot.state.q
+        state[self._arm] = seed
+        state[self._fingers] = 0.0
+        self.robot.update_kinematics()
+        self._task.T_world_frame = target
+        pos_err = rot_err = math.inf
+        # A 0.2 mm seed converges quadratically: two steps reach ~1e-11, so check only from then on.
+        for step in range(iterations):
+            self.solver.solve(True)
+            self.robot.update_kinematics()
+            if step < 1:
+                continue
+            current = self.robot.get_T_world_frame("tcp")
+            d = current[:3, 3] - target[:3, 3]
+            pos_err = math.sqrt(float(d @ d))
+            rot_err = rotation_angle(current[:3, :3].T @ target[:3, :3])
+            if pos_err < tol and rot_err < tol:
+                break
+        return state[self._arm].copy(), pos_err, rot_err
+
+    def ik(self, target: np.ndarray, reference_q=None, branches: tuple[int, ...] | None = None,
+           tol: float = 1e-6) -> list[IKSolution]:
+        """Every distinct IK solution of a TCP pose within the software limits, one per solution space.
+
+        Each is the 2*pi-equivalent nearest `reference_q` (default zeros); `branches` restricts the spaces.
+        """
+        target = np.asarray(target, dtype=float)
+        reference = np.zeros(6) if reference_q is None else np.asarray(reference_q, dtype=float)
+        flange = target.copy()
+        flange[:3, 3] = target[:3, 3] - TCP_OFFSET * target[:3, 2]
+        lo, hi = self._soft
+        solutions: list[IKSolution] = []
+        for space, seed in sorted(analytic_seeds(flange, float(reference[3])).items()):
+            if branches is not None and space not in branches:
+                continue
+            seed = _wrap_near(seed, reference, lo, hi)
+            if seed is None:
+                continue
+            q, pos_err, rot_err = self.refine(target, seed)
+            if pos_err > tol or rot_err > tol or not self.limits.within_soft(q, 1e-7):
+                continue
+            if solution_space(q) != space:
+                continue  # polishing slid onto another branch (a singular target): keep that branch's own
+            if any(float(np.max(np.abs(q - s.q))) < 1e-5 for s in solutions):
+                continue
+            solutions.append(IKSolution(q, space, pos_err, rot_err))
+        return solutions
