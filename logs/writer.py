@@ -1,0 +1,431 @@
+"""The run logger: one MCAP file per run in the ROS 2 profile, written as an observer of the engine, the world
+model and the drivers.
+
+The runner opens it with `open_run_log(path, mission_name)` as a context manager and hands it to whatever
+emits events; nothing else imports it. Chunks are closed and flushed at least every `flush_period` (wall clock
+or log time, whichever comes first, plus a background timer for quiet spells), so a killed process loses at
+most about that much; leaving the `with` block normally, by an exception or by Ctrl-C finishes the file.
+Times passed in are the run's clock seconds; the log stamps them as wall-clock epoch nanoseconds of the run's
+start plus the clock's offset, so ROS tools show real dates and `soma logs` shows seconds since the start.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+
+# mcap-ros2-support's public Writer cannot give channels metadata (QoS for latched topics) nor close a chunk
+# on demand, so we drive mcap's own Writer and borrow only its CDR encoder factory.
+from mcap_ros2._dynamic import serialize_dynamic
+
+from logs import ros_messages as rm
+from logs import topics as tp
+from logs.records import GraspPlanRecord, PlacementDecision, Transform, TreeNodeInfo, WorldSnapshot
+from logs.schemas import ros2_type_name, schema_text
+from trees.engine.events import StatusChange, TickEvent
+from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
+from world_model.failures import Failure, FaultEvent
+
+LOG_FORMAT_VERSION = "1"
+RUN_METADATA = "soma_run"
+OUTCOME_METADATA = "soma_outcome"
+
+# rcl_interfaces/Log levels by name; Python's logging levels use the same numbers.
+LEVELS: dict[str, int] = {"DEBUG": 10, "INFO": 20, "WARN": 30, "WARNING": 30, "ERROR": 40, "FATAL": 50,
+                          "CRITICAL": 50}
+
+
+@dataclass(frozen=True, slots=True)
+class LogConfig:
+    """Rates and file settings; the defaults are the ones a mission gets without a `log:` section."""
+
+    joint_states_hz: float = 50.0
+    tf_hz: float = 20.0
+    camera_hz: float = 1.0
+    map_hz: float = 0.2
+    image_format: str = "jpeg"  # jpeg or png (CompressedImage), or raw (Image rgb8)
+    jpeg_quality: int = 85
+    log_ticks: bool = True
+    flush_period: float = 0.5  # s; bounds what a killed process loses
+    chunk_size: int = 256 * 1024  # bytes before a chunk closes on its own
+    compression: str = "zstd"  # zstd, lz4 or none
+    base_frame: str = "base_link"
+
+    def __post_init__(self) -> None:
+        if self.image_format not in ("jpeg", "png", "raw"):
+            raise ValueError(f"log.image_format is {self.image_format!r}; expected jpeg, png or raw")
+        if self.compression not in ("zstd", "lz4", "none"):
+            raise ValueError(f"log.compression is {self.compression!r}; expected zstd, lz4 or none")
+        for name in ("joint_states_hz", "tf_hz", "camera_hz", "map_hz", "flush_period"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or value < 0:
+                raise ValueError(f"log.{name} is {value!r}; expected a number >= 0")
+        if not 1 <= self.jpeg_quality <= 100:
+            raise ValueError(f"log.jpeg_quality is {self.jpeg_quality!r}; expected 1..100")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> LogConfig:
+        """Build from a mission's `log:` section; unknown keys raise ValueError naming the known ones."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known - {"path"})
+        if unknown:
+            raise ValueError(f"unknown log setting {unknown[0]!r}; expected one of: {', '.join(sorted(known))}")
+        return cls(**{k: v for k, v in values.items() if k in known})
+
+
+def _compression(name: str) -> CompressionType:
+    return {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[name]
+
+
+class RunLogger:
+    """Writes everything one run does to an MCAP file; every `on_*` / `log_*` method is safe from any thread."""
+
+    def __init__(self, path: str | Path, mission: str, config: LogConfig | None = None,
+                 clock: Any = None, layout: CellLayout = DEFAULT_LAYOUT, start_wall_ns: int | None = None):
+        self.path = Path(path)
+        self.mission = mission
+        self.config = config or LogConfig()
+        self.layout = layout
+        self._clock = clock
+        self._clock_start = float(clock.now()) if clock is not None else 0.0
+        self._start_ns = time.time_ns() if start_wall_ns is None else int(start_wall_ns)
+        self._lock = threading.RLock()
+        self._stream: IO[bytes] = open(self.path, "wb")  # noqa: SIM115 - closed in finish()
+        self._mcap = McapWriter(self._stream, chunk_size=self.config.chunk_size,
+                                compression=_compression(self.config.compression))
+        self._mcap.start(profile="ros2", library=f"soma-bt logs/{LOG_FORMAT_VERSION}")
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._encoders: dict[str, Callable[[Any], bytes]] = {}
+        self._last_emit: dict[str, float] = {}
+        self._last_time = self._clock_start
+        self._last_world: WorldSnapshot | None = None
+        self._last_root_status: str | None = None
+        self._outcome: str | None = None
+        self._outcome_detail = ""
+        self._finished = False
+        self._dirty = False
+        self._last_flush_wall = time.monotonic()
+        self._last_flush_time = self._clock_start
+        self._mcap.add_metadata(RUN_METADATA, {
+            "mission": mission,
+            "start_ns": str(self._start_ns),
+            "clock_start": repr(self._clock_start),
+            "format_version": LOG_FORMAT_VERSION,
+            "tool": "soma-bt",
+        })
+        self._write(tp.RUN, self._clock_start, rm.run_info(self._start_ns, mission, "running", "", 0.0))
+        self._stop_timer = threading.Event()
+        self._timer = threading.Thread(target=self._flush_loop, name="run-log-flush", daemon=True)
+        self._timer.start()
+
+    # ---- context manager ----------------------------------------------------------------------------
+
+    def __enter__(self) -> RunLogger:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: Any) -> None:
+        if exc_type is None:
+            self.finish()
+        elif issubclass(exc_type, KeyboardInterrupt):
+            self.finish("interrupted", "Ctrl-C")
+        else:
+            self.finish("error", f"{exc_type.__name__}: {exc}")
+
+    # ---- engine observer ----------------------------------------------------------------------------
+
+    def on_status_change(self, event: StatusChange) -> None:
+        """A node changed status (engine observer)."""
+        ns = self._ns(event.time)
+        self._write(tp.NODE_STATUS, event.time,
+                    rm.node_status(ns, event.node_id, event.path, event.old.value, event.new.value), ns)
+
+    def on_tick(self, event: TickEvent) -> None:
+        """The root was ticked (engine observer); the last root status decides the default outcome."""
+        self._last_root_status = event.status.value
+        if self.config.log_ticks:
+            ns = self._ns(event.time)
+            self._write(tp.TICK, event.time, rm.tick(ns, event.tick, event.status.value), ns)
+        else:
+            self._touch(event.time)
+
+    def log_tree(self, nodes: Iterable[Any], tree_name: str = "", time_s: float | None = None) -> None:
+        """The tree structure, once: TreeNodeInfo records or any objects with id, parent_id, name, path, type,
+        params attributes (such as the engine's node descriptions)."""
+        infos = [n if isinstance(n, TreeNodeInfo) else _node_info(n) for n in nodes]
+        t = self._now(time_s)
+        ns = self._ns(t)
+        self._write(tp.TREE_STRUCTURE, t, rm.tree_structure(ns, tree_name or self.mission, infos), ns)
+
+    # ---- world model --------------------------------------------------------------------------------
+
+    def log_world(self, time_s: float, snapshot: WorldSnapshot) -> bool:
+        """A world-model snapshot, written only if it differs from the last one; also refreshes the assembly
+        markers and the piece frames on /tf when those parts changed. Returns whether anything was written."""
+        with self._lock:
+            last = self._last_world
+            if last == snapshot:
+                self._touch(time_s)
+                return False
+            self._last_world = snapshot
+            ns = self._ns(time_s)
+            self._write(tp.WORLD, time_s, rm.world_snapshot(ns, snapshot), ns)
+            if last is None or last.placed != snapshot.placed:
+                self._write(tp.ASSEMBLY_MARKERS, time_s, rm.assembly_markers(
+                    ns, self.config.base_frame, snapshot.placed, self.layout.cube_size,
+                    self.layout.assembly_origin), ns)
+            if snapshot.pieces and (last is None or last.pieces != snapshot.pieces):
+                frames = [Transform(self.config.base_frame, f"piece_{p.piece}", p.pose.position, p.pose.orientation)
+                          for p in snapshot.pieces]
+                self._write(tp.TF, time_s, rm.tf_message(ns, frames), ns)
+            return True
+
+    def log_placement(self, time_s: float, decision: PlacementDecision) -> None:
+        """A placement chosen for the current piece (policy or solver), with Q-values and mask size."""
+        ns = self._ns(time_s)
+        self._write(tp.PLACEMENT, time_s, rm.placement(ns, decision), ns)
+
+    def log_grasp_plan(self, time_s: float, plan: GraspPlanRecord) -> None:
+        """A grasp or regrasp plan."""
+        ns = self._ns(time_s)
+        self._write(tp.GRASP_PLAN, time_s, rm.grasp_plan(ns, plan), ns)
+
+    def on_fault(self, event: FaultEvent) -> None:
+        """A fault the fault plan injected (fault-injection observer)."""
+        ns = self._ns(event.time)
+        self._write(tp.FAULT, event.time, rm.fault(ns, event.fault, event.target, event.params, event.detail), ns)
+
+    def on_failure(self, failure: Failure) -> None:
+        """A classified failure (recover node / runner)."""
+        ns = self._ns(failure.time)
+        self._write(tp.FAILURE, failure.time, rm.failure(ns, failure.category.value, failure.kind,
+                                                         failure.source, failure.message, failure.piece), ns)
+
+    # ---- drivers ------------------------------------------------------------------------------------
+
+    def log_joint_state(self, time_s: float, names: Sequence[str], positions: Sequence[float],
+                        velocities: Sequence[float] | None = None, efforts: Sequence[float] | None = None) -> bool:
+        """Arm joint state (rad, rad/s, N m), throttled to `joint_states_hz`. Returns whether it was written."""
+        if not self._due("joints", time_s, self.config.joint_states_hz):
+            return False
+        ns = self._ns(time_s)
+        self._write(tp.JOINT_STATES, time_s, rm.joint_state(ns, names, positions, velocities, efforts), ns)
+        return True
+
+    def log_transforms(self, time_s: float, transforms: Sequence[Transform], static: bool = False) -> bool:
+        """Frames on /tf (throttled to `tf_hz`) or, with static=True, on the latched /tf_static (always)."""
+        if not static and not self._due("tf", time_s, self.config.tf_hz):
+            return False
+        ns = self._ns(time_s)
+        self._write(tp.TF_STATIC if static else tp.TF, time_s, rm.tf_message(ns, transforms), ns)
+        return True
+
+    def log_robot_description(self, urdf: str, time_s: float | None = None) -> None:
+        """The robot's URDF on the latched /robot_description."""
+        t = self._now(time_s)
+        self._write(tp.ROBOT_DESCRIPTION, t, rm.string_msg(urdf))
+
+    def log_camera(self, time_s: float, rgb: np.ndarray | None = None, depth: np.ndarray | None = None,
+                   intrinsics: Any = None, frame_id: str = "camera_color_optical_frame") -> bool:
+        """A camera frame, throttled to `camera_hz`: colour (HxWx3 uint8), depth (HxW metres float or uint16
+        mm) and camera_info from `intrinsics` (width, height, fx, fy, cx, cy). Returns whether it was written."""
+        if not self._due("camera", time_s, self.config.camera_hz):
+            return False
+        ns = self._ns(time_s)
+        if rgb is not None:
+            if self.config.image_format == "raw":
+                self._write(tp.COLOR_RAW, time_s, rm.raw_image(ns, frame_id, np.asarray(rgb)), ns)
+            else:
+                self._write(tp.COLOR_COMPRESSED, time_s, rm.compressed_image(
+                    ns, frame_id, np.asarray(rgb), self.config.image_format, self.config.jpeg_quality), ns)
+        if depth is not None:
+            d = np.asarray(depth)
+            d = d if d.dtype == np.uint16 else rm.depth_to_mm(d)
+            self._write(tp.DEPTH_RAW, time_s, rm.raw_image(ns, frame_id, d), ns)
+        if intrinsics is not None:
+            i = intrinsics
+            self._write(tp.CAMERA_INFO, time_s,
+                        rm.camera_info(ns, frame_id, i.width, i.height, i.fx, i.fy, i.cx, i.cy), ns)
+        return True
+
+    def log_map(self, time_s: float, points: np.ndarray, frame_id: str | None = None) -> bool:
+        """The registered point-cloud map (Nx3, m), throttled to `map_hz`. Returns whether it was written."""
+        if not self._due("map", time_s, self.config.map_hz):
+            return False
+        ns = self._ns(time_s)
+        self._write(tp.MAP, time_s, rm.point_cloud(ns, frame_id or self.config.base_frame, points), ns)
+        return True
+
+    def log_console(self, level: int | str, text: str, name: str = "soma", time_s: float | None = None,
+                    file: str = "", function: str = "", line: int = 0) -> None:
+        """A console message on /rosout; level is a name (INFO, WARN, ...) or a logging/rcl number."""
+        lvl = LEVELS.get(level.upper(), 20) if isinstance(level, str) else _rcl_level(level)
+        t = self._now(time_s)
+        ns = self._ns(t)
+        self._write(tp.ROSOUT, t, rm.rosout(ns, lvl, name, text, file, function, line), ns)
+
+    def logging_handler(self, level: int = logging.INFO) -> logging.Handler:
+        """A `logging.Handler` that forwards Python log records to /rosout (attach it to the 'soma' logger)."""
+        return _RosoutHandler(self, level)
+
+    # ---- outcome and closing -----------------------------------------------------------------------
+
+    def set_outcome(self, outcome: str, detail: str = "") -> None:
+        """Record the run's outcome (success, failure, interrupted, error, stopped) for when the file closes."""
+        self._outcome, self._outcome_detail = outcome, detail
+
+    @property
+    def finished(self) -> bool:
+        """Whether the file has been finished."""
+        return self._finished
+
+    def finish(self, outcome: str | None = None, detail: str = "") -> None:
+        """Write the outcome and the summary, and close the file; later calls do nothing. Without an outcome:
+        the one set before, else the root's last status (success, failure; stopped if still running)."""
+        with self._lock:
+            if self._finished:
+                return
+            self._stop_timer.set()
+            if outcome is not None:
+                self._outcome, self._outcome_detail = outcome, detail
+            final = self._outcome or {"SUCCESS": "success", "FAILURE": "failure"}.get(
+                self._last_root_status or "", "stopped")
+            end_time = self._now(None)
+            duration = end_time - self._clock_start
+            ns = self._ns(end_time)
+            self._write(tp.RUN, end_time, rm.run_info(ns, self.mission, final, self._outcome_detail, duration), ns)
+            self._mcap.add_metadata(OUTCOME_METADATA, {"outcome": final, "detail": self._outcome_detail,
+                                                       "duration": repr(duration), "end_ns": str(ns)})
+            self._mcap.finish()
+            self._stream.close()
+            self._finished = True
+        if self._timer is not threading.current_thread():
+            self._timer.join(timeout=2.0)
+
+    # ---- internals ----------------------------------------------------------------------------------
+
+    def _ns(self, time_s: float) -> int:
+        return self._start_ns + max(0, round((time_s - self._clock_start) * 1e9))
+
+    def _now(self, time_s: float | None) -> float:
+        if time_s is not None:
+            return time_s
+        if self._clock is not None:
+            return float(self._clock.now())
+        return self._last_time
+
+    def _due(self, key: str, time_s: float, rate_hz: float) -> bool:
+        if rate_hz <= 0:
+            return False
+        with self._lock:
+            last = self._last_emit.get(key)
+            # A small tolerance keeps a 50 Hz stream at 50 Hz when the caller's clock steps are 0.02 s exactly.
+            if last is not None and time_s - last < (1.0 / rate_hz) * 0.999:
+                return False
+            self._last_emit[key] = time_s
+            return True
+
+    def _touch(self, time_s: float) -> None:
+        with self._lock:
+            self._last_time = max(self._last_time, time_s)
+
+    def _channel(self, topic: tp.Topic) -> int:
+        channel_id = self._channels.get(topic.name)
+        if channel_id is None:
+            schema_name = ros2_type_name(topic.type)
+            schema_id = self._schemas.get(schema_name)
+            if schema_id is None:
+                text = schema_text(topic.type)
+                schema_id = self._mcap.register_schema(schema_name, SchemaEncoding.ROS2, text.encode())
+                self._schemas[schema_name] = schema_id
+                self._encoders[schema_name] = serialize_dynamic(schema_name, text)[schema_name]
+            channel_id = self._mcap.register_channel(topic.name, MessageEncoding.CDR, schema_id,
+                                                     tp.channel_metadata(topic))
+            self._channels[topic.name] = channel_id
+        return channel_id
+
+    def _write(self, topic: tp.Topic, time_s: float, msg: dict[str, Any], ns: int | None = None) -> None:
+        with self._lock:
+            if self._finished:
+                raise RuntimeError(f"run log {self.path} is already finished; cannot write {topic.name}")
+            channel_id = self._channel(topic)
+            data = self._encoders[ros2_type_name(topic.type)](msg)
+            log_ns = self._ns(time_s) if ns is None else ns
+            self._mcap.add_message(channel_id, log_time=log_ns, data=data, publish_time=log_ns)
+            self._last_time = max(self._last_time, time_s)
+            self._dirty = True
+            now = time.monotonic()
+            period = self.config.flush_period
+            if now - self._last_flush_wall >= period or self._last_time - self._last_flush_time >= period:
+                self._flush_locked(now)
+
+    def _flush_locked(self, now: float) -> None:
+        self._mcap.flush()
+        self._dirty = False
+        self._last_flush_wall = now
+        self._last_flush_time = self._last_time
+
+    def _flush_loop(self) -> None:
+        period = max(0.05, self.config.flush_period / 2)
+        while not self._stop_timer.wait(period):
+            with self._lock:
+                now = time.monotonic()
+                if not self._finished and self._dirty and now - self._last_flush_wall >= self.config.flush_period:
+                    self._flush_locked(now)
+
+
+def _rcl_level(level: int) -> int:
+    for value in (50, 40, 30, 20):
+        if level >= value:
+            return value
+    return 10
+
+
+def _node_info(node: Any) -> TreeNodeInfo:
+    try:
+        return TreeNodeInfo(id=int(node.id), parent_id=None if node.parent_id is None else int(node.parent_id),
+                            name=str(node.name), path=str(node.path), type=str(node.type),
+                            params=dict(getattr(node, "params", None) or {}))
+    except AttributeError as exc:
+        raise TypeError(f"cannot log tree node {node!r}: {exc}; expected id, parent_id, name, path, type, "
+                        "params") from exc
+
+
+class _RosoutHandler(logging.Handler):
+    """Forwards Python logging records to a run log's /rosout."""
+
+    def __init__(self, logger: RunLogger, level: int):
+        super().__init__(level)
+        self._logger = logger
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if self._logger.finished:
+            return
+        try:
+            self._logger.log_console(record.levelno, self.format(record), record.name, file=record.pathname,
+                                     function=record.funcName, line=record.lineno)
+        except Exception:  # a log handler must never break the run it reports on
+            self.handleError(record)
+
+
+def open_run_log(path: str | Path, mission: str, config: LogConfig | Mapping[str, Any] | None = None,
+                 clock: Any = None, layout: CellLayout = DEFAULT_LAYOUT) -> RunLogger:
+    """Open the MCAP log of one run; use it as a context manager so every way out finishes the file.
+
+    `config` is a LogConfig or a mission's `log:` mapping; `clock` (anything with `now()` in seconds) stamps
+    console messages and sets the run's time zero (else 0.0).
+    """
+    cfg = config if isinstance(config, LogConfig) else LogConfig.from_mapping(config or {})
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return RunLogger(path, mission, cfg, clock=clock, layout=layout)
+
