@@ -1,0 +1,215 @@
+"""Piece detection on the table from one or several filtered views: table removal, segmentation,
+identification by geometry, and registration of each piece model to its points, with a covariance."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from skills.perception.cloud import view_points
+from skills.perception.identification import Hypothesis, match_pieces, observe_grid, table_tree
+from skills.perception.piece_models import PieceModel, all_piece_models
+from skills.perception.registration import ModelFit, RegistrationSettings, register_to_model
+from skills.perception.rigid import apply
+from skills.perception.segmentation import Segment, segment_objects, split_by_color
+from skills.perception.table_plane import Plane, fit_table_plane, split_table
+from skills.perception.views import DepthView
+from world_model.cell_layout import DEFAULT_LAYOUT
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One identified piece: letter, pose (model -> base; model origin = the piece's centroid), 6x6 covariance
+    over [position (m), rotation (rad)] in base axes, and the fit quality behind it."""
+
+    letter: str
+    pose: np.ndarray
+    covariance: np.ndarray
+    rms: float
+    inlier_fraction: float
+    coverage: float
+    num_points: int
+    alternatives: int  # other hypotheses that fitted nearly as well (0 = unambiguous)
+
+
+@dataclass(frozen=True)
+class DetectionSettings:
+    """Tunable thresholds of the detection pipeline (metres unless stated)."""
+
+    cube_size: float = DEFAULT_LAYOUT.cube_size
+    stride: int = 2  # use every stride-th pixel in each direction
+    table_clearance: float = 0.004
+    max_height: float = 0.12
+    xy_min: tuple[float, float] = (-1.0, -1.0)
+    xy_max: tuple[float, float] = (1.0, 1.0)
+    min_segment_points: int = 60
+    max_fit_points: int = 800
+    hypotheses_to_fit: int = 6
+    min_inlier_fraction: float = 0.8
+    min_coverage: float = 0.5
+    registration: RegistrationSettings = field(default_factory=RegistrationSettings)
+
+
+@dataclass(frozen=True)
+class SceneDetections:
+    """Everything one perception pass found: detections, the table plane, and segments nothing explained."""
+
+    detections: list[Detection]
+    plane: Plane
+    unexplained: list[Segment]
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    hypothesis: Hypothesis
+    fit: ModelFit
+    coverage: float
+
+    @property
+    def score(self) -> float:
+        return self.fit.inlier_fraction + self.coverage - 0.1 * self.fit.rms / 0.002
+
+
+def fuse_views(views: Sequence[DepthView], stride: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """Base-frame points and colours of several views stacked, and the camera centres."""
+    clouds = [view_points(v, stride) for v in views]
+    points = np.concatenate([c[0] for c in clouds])
+    colors = None if any(c[1] is None for c in clouds) else np.concatenate([c[1] for c in clouds])
+    return points, colors, np.array([c[2] for c in clouds])
+
+
+def _coverage(model: PieceModel, pose: np.ndarray, observed: cKDTree, cameras: np.ndarray, radius: float) -> float:
+    surface = apply(pose, model.surface[::4])
+    normals = model.normals[::4] @ pose[:3, :3].T
+    facing = np.zeros(len(surface), dtype=bool)
+    for camera in cameras:
+        facing |= np.einsum("ij,ij->i", normals, camera - surface) > 0.2 * np.linalg.norm(camera - surface, axis=1)
+    if not facing.any():
+        return 0.0
+    distance, _ = observed.query(surface[facing], distance_upper_bound=radius)
+    return float(np.mean(distance < radius))
+
+
+def _fit_segment(
+    segment: Segment, plane: Plane, table: cKDTree, cameras: np.ndarray, models: dict[str, PieceModel],
+    settings: DetectionSettings, rng: np.random.Generator,
+) -> list[_Candidate]:
+    grid = observe_grid(segment.points, plane, settings.cube_size, table)
+    hypotheses = match_pieces(grid, models, max_mismatch=0)
+    if not hypotheses:
+        hypotheses = match_pieces(grid, models, max_mismatch=1)
+    points = segment.points
+    if len(points) > settings.max_fit_points:
+        points = points[rng.choice(len(points), settings.max_fit_points, replace=False)]
+    observed = cKDTree(segment.points)
+    candidates = []
+    for hypothesis in hypotheses[: settings.hypotheses_to_fit]:
+        model = models[hypothesis.letter]
+        fit = register_to_model(points, model, hypothesis.pose, settings.registration)
+        coverage = _coverage(model, fit.pose, observed, cameras, settings.registration.inlier_distance)
+        candidates.append(_Candidate(hypothesis, fit, coverage))
+    candidates.sort(key=lambda c: -c.score)
+    return candidates
+
+
+def _acceptable(candidate: _Candidate, settings: DetectionSettings) -> bool:
+    return candidate.fit.inlier_fraction >= settings.min_inlier_fraction and candidate.coverage >= settings.min_coverage
+
+
+def detect_pieces(
+    views: Sequence[DepthView],
+    settings: DetectionSettings | None = None,
+    letters: Sequence[str] | None = None,
+    seed: int = 0,
+) -> SceneDetections:
+    """Detect and localise the pieces seen in `views` (base-frame camera poses already known).
+
+    `letters` restricts identification to pieces known to be on the table (default: all seven); each letter
+    is given to at most one segment.
+    """
+    settings = settings or DetectionSettings()
+    rng = np.random.default_rng(seed)
+    models = all_piece_models(settings.cube_size)
+    if letters is not None:
+        models = {k: v for k, v in models.items() if k in set(letters)}
+    points, colors, cameras = fuse_views(views, settings.stride)
+    plane = fit_table_plane(points)
+    on_table, above = split_table(points, plane, settings.table_clearance)
+    in_area = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
+    above &= in_area & (plane.height(points) < settings.max_height)
+    table = table_tree(points[on_table & in_area][::3], plane)
+    segments = segment_objects(points[above], None if colors is None else colors[above],
+                               min_points=settings.min_segment_points)
+
+    per_segment: list[tuple[Segment, list[_Candidate]]] = []
+    unexplained: list[Segment] = []
+    for segment in segments:
+        candidates = _fit_segment(segment, plane, table, cameras, models, settings, rng)
+        if candidates and _acceptable(candidates[0], settings):
+            per_segment.append((segment, candidates))
+            continue
+        split = _split_touching(segment, plane, table, cameras, models, settings, rng)
+        if split:
+            per_segment.extend(split)
+        else:
+            unexplained.append(segment)
+    detections = _assign_letters(per_segment, settings, unexplained)
+    return SceneDetections(detections, plane, unexplained)
+
+
+def _split_touching(
+    segment: Segment, plane: Plane, table: cKDTree, cameras: np.ndarray, models: dict[str, PieceModel],
+    settings: DetectionSettings, rng: np.random.Generator,
+) -> list[tuple[Segment, list[_Candidate]]]:
+    # Touching pieces form one voxel component; their colours usually differ, so try 2 then 3 colour parts.
+    for parts in (2, 3):
+        pieces = split_by_color(segment, parts)
+        if len(pieces) < 2:
+            return []
+        fitted = []
+        for part in pieces:
+            if len(part.points) < settings.min_segment_points:
+                break
+            candidates = _fit_segment(part, plane, table, cameras, models, settings, rng)
+            if not candidates or not _acceptable(candidates[0], settings):
+                break
+            fitted.append((part, candidates))
+        else:
+            return fitted
+    return []
+
+
+def _assign_letters(
+    per_segment: list[tuple[Segment, list[_Candidate]]], settings: DetectionSettings, unexplained: list[Segment]
+) -> list[Detection]:
+    # Greedy by score: each letter to at most one segment; a segment that loses its best letter takes its
+    # best acceptable hypothesis of a letter still free.
+    options = sorted(
+        ((c.score, i, c) for i, (_, cands) in enumerate(per_segment) for c in cands if _acceptable(c, settings)),
+        key=lambda item: -item[0],
+    )
+    taken_letters: set[str] = set()
+    chosen: dict[int, _Candidate] = {}
+    for _, index, candidate in options:
+        if index in chosen or candidate.hypothesis.letter in taken_letters:
+            continue
+        chosen[index] = candidate
+        taken_letters.add(candidate.hypothesis.letter)
+    detections = []
+    for index, (segment, candidates) in enumerate(per_segment):
+        if index not in chosen:
+            unexplained.append(segment)
+            continue
+        best = chosen[index]
+        close = sum(
+            1 for c in candidates
+            if c is not best and c.hypothesis.letter != best.hypothesis.letter and c.score > best.score - 0.05
+        )
+        detections.append(Detection(
+            best.hypothesis.letter, best.fit.pose, best.fit.covariance, best.fit.rms, best.fit.inlier_fraction,
+            best.coverage, best.fit.num_points, close,
+        ))
+    return detections

@@ -1,0 +1,135 @@
+"""Which piece is a segment, by geometry: quantise the segment onto its own cube lattice as a grid of column
+heights seen from above, match that grid against every orientation of every piece, and turn each match into
+an initial 6-D pose for registration.
+
+Pieces at rest on the table stand on a cube face, so a cube axis is vertical and the lattice needs only a yaw
+(from the minimum-area rectangle of the footprint, exact modulo 90 deg for polycube outlines) and a corner.
+Cells the camera did not see (occluded or out of view) are wildcards, so partly hidden pieces still match;
+cells where the table is visible must be empty.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.spatial import cKDTree
+
+from skills.perception.piece_models import PieceModel
+from skills.perception.rigid import make_transform
+from skills.perception.table_plane import Plane
+
+UNKNOWN = -1
+_INTERIOR = 0.2  # fraction of a cell ignored at each border when reading its height
+_PAD = 2  # cells of context around the observed footprint (a piece is at most 3 cubes long)
+
+
+@dataclass(frozen=True)
+class ObservedGrid:
+    """Column heights of a segment on its lattice (cubes; 0 = table seen, -1 = not seen) and the lattice frame
+    (origin at grid cell (0, 0)'s corner on the table, z along the table normal) in the base frame."""
+
+    heights: np.ndarray
+    lattice_to_base: np.ndarray
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """A piece orientation placed on the observed grid, with its initial pose (model -> base)."""
+
+    letter: str
+    orientation: int
+    pose: np.ndarray
+    matched: int
+    mismatched: int
+
+
+def _plane_axes(plane: Plane) -> np.ndarray:
+    n = plane.normal
+    e1 = np.array([1.0, 0.0, 0.0]) - n[0] * n
+    e1 /= np.linalg.norm(e1)
+    return np.column_stack([e1, np.cross(n, e1), n])
+
+
+def observe_grid(
+    points: np.ndarray, plane: Plane, cube_size: float, table_points: cKDTree | None = None
+) -> ObservedGrid:
+    """Quantise a segment's base-frame points into column heights on its own lattice.
+
+    `table_points` (a tree over table-point (u, v) in the plane frame, see `table_tree`) marks cells where
+    the table is visible as empty; without it, cells with no segment points are unknown.
+    """
+    axes = _plane_axes(plane)
+    local = points @ axes
+    local[:, 2] -= plane.offset
+    rect = cv2.minAreaRect(local[:, :2].astype(np.float32))
+    yaw = np.radians(rect[2])
+    c, s = np.cos(yaw), np.sin(yaw)
+    planar = np.array([[c, -s], [s, c]])
+    uv = local[:, :2] @ planar
+    corner = np.percentile(uv, 0.5, axis=0)
+    extent = np.percentile(uv, 99.5, axis=0) - corner
+    size = np.maximum(1, np.round(extent / cube_size).astype(int))
+    # Re-centre the lattice on the footprint so a slightly short or long extent splits evenly at both ends.
+    corner = corner + (extent - size * cube_size) / 2 - _PAD * cube_size
+    shape = size + 2 * _PAD
+    cells = (uv - corner) / cube_size
+    index = np.floor(cells).astype(int)
+    frac = cells - index
+    interior = np.all((frac > _INTERIOR) & (frac < 1 - _INTERIOR), axis=1)
+    inside = np.all((index >= 0) & (index < shape), axis=1) & interior
+    top = np.full(tuple(shape), -np.inf)
+    np.maximum.at(top, (index[inside, 0], index[inside, 1]), local[inside, 2])
+    heights = np.where(np.isfinite(top), np.round(top / cube_size), UNKNOWN).astype(np.int64)
+    heights[(heights == 0)] = UNKNOWN
+    if table_points is not None:
+        centres = (np.indices(tuple(shape)).reshape(2, -1).T + 0.5) * cube_size + corner
+        centres_plane = centres @ planar.T
+        counts = np.array([len(v) for v in table_points.query_ball_point(centres_plane, 0.3 * cube_size)])
+        empty = (counts >= 3).reshape(tuple(shape)) & (heights == UNKNOWN)
+        heights[empty] = 0
+    in_plane = np.eye(3)
+    in_plane[:2, :2] = planar
+    rotation = axes @ in_plane
+    origin = axes @ np.array([*(planar @ corner), plane.offset])
+    return ObservedGrid(heights, make_transform(rotation, origin))
+
+
+def table_tree(table_points: np.ndarray, plane: Plane) -> cKDTree:
+    """A tree over table points' in-plane coordinates, as `observe_grid` expects."""
+    return cKDTree((table_points @ _plane_axes(plane))[:, :2])
+
+
+def match_pieces(
+    grid: ObservedGrid, models: dict[str, PieceModel], max_mismatch: int = 0, max_hypotheses: int = 12
+) -> list[Hypothesis]:
+    """All piece orientations and offsets consistent with the grid, best first (fewest mismatched cells,
+    then most matched)."""
+    observed = grid.heights
+    known = observed != UNKNOWN
+    occupied = observed > 0
+    if not occupied.any():
+        return []
+    rows, cols = np.nonzero(occupied)
+    results: list[Hypothesis] = []
+    for letter, model in models.items():
+        for footprint in model.footprints:
+            g = footprint.heights
+            a, b = g.shape
+            # Offsets where the piece covers at least the bounding box corner cells of what was seen.
+            for dx in range(rows.max() - a + 1, rows.min() + 1):
+                for dy in range(cols.max() - b + 1, cols.min() + 1):
+                    if dx < 0 or dy < 0 or dx + a > observed.shape[0] or dy + b > observed.shape[1]:
+                        continue
+                    placed = np.zeros_like(observed)
+                    placed[dx : dx + a, dy : dy + b] = g
+                    mismatched = int(np.count_nonzero(known & (placed != observed)))
+                    if mismatched > max_mismatch:
+                        continue
+                    matched = int(np.count_nonzero(occupied & (placed == observed)))
+                    offset = make_transform(np.eye(3), [dx * model.cube_size, dy * model.cube_size, 0.0])
+                    pose = grid.lattice_to_base @ offset @ footprint.model_in_lattice
+                    results.append(Hypothesis(letter, footprint.orientation, pose, matched, mismatched))
+    results.sort(key=lambda h: (h.mismatched, -h.matched))
+    return results[:max_hypotheses]
