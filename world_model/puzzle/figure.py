@@ -81,7 +81,8 @@ def figure_from_cells(
     seen: dict[Cell, int] = {}
     for k, cell in enumerate(cells):
         if cell in seen:
-            raise FigureError(f"{where(k)}: duplicate cell {cell} (first given as entry {seen[cell] + 1})")
+            first = f"line {lines[seen[cell]]}" if lines else f"entry {seen[cell] + 1}"
+            raise FigureError(f"{where(k)}: duplicate cell {cell} (first given on {first})")
         seen[cell] = k
     for k, cell in enumerate(cells):
         if cell[2] < 0:
@@ -208,11 +209,12 @@ def render_layers(cells_to_char: dict[Cell, str], empty: str = ".") -> str:
     xs = [c[0] for c in cells_to_char]
     ys = [c[1] for c in cells_to_char]
     zs = [c[2] for c in cells_to_char]
-    width = max(xs) - min(xs) + 1
+    width = max(max(xs) - min(xs) + 1, len(f"z={max(zs)}"))
     blocks = []
     for z in range(min(zs), max(zs) + 1):
         rows = [f"z={z}".ljust(width)]
         for y in range(min(ys), max(ys) + 1):
-            rows.append("".join(cells_to_char.get((x, y, z), empty) for x in range(min(xs), max(xs) + 1)))
+            row = "".join(cells_to_char.get((x, y, z), empty) for x in range(min(xs), max(xs) + 1))
+            rows.append(row.ljust(width))
         blocks.append(rows)
-    return "\n".join("   ".join(block[j] for block in blocks) for j in range(len(blocks[0])))
+    return "\n".join("   ".join(block[j] for block in blocks).rstrip() for j in range(len(blocks[0])))

@@ -234,3 +234,10 @@ def search(figure_cells: Iterable[Cell]) -> SearchResult:
     first = first_solution_ids(board) if count else None
     example = to_solution(board, first) if first is not None else None
     return SearchResult(count, example, time.perf_counter() - start)
+
+
+def completable(occupancy_bits: int, remaining_pieces_mask: int, buildable: bool = True) -> bool:
+    """Cube shortcut for `cube_oracle.completable`: can the remaining pieces still fill the cube?"""
+    from world_model.puzzle.cube_oracle import completable as cube_completable
+
+    return cube_completable(occupancy_bits, remaining_pieces_mask, buildable)
