@@ -43,6 +43,7 @@ from trees.engine.node import (
 )
 from trees.engine.observers import BaseObserver, StatusRecorder
 from trees.engine.registry import REGISTRY, NodeRegistry, NodeType, register_node
+from trees.engine.render import render_tree, to_dot
 from trees.engine.schema import REQUIRED, NodeConfigError, Param, ParamError, Port
 from trees.engine.status import Status
 from trees.engine.tree import BehaviorTree, BlackboardProblem, MonotonicClock, NodeInfo
@@ -55,5 +56,5 @@ __all__ = [
     "NodeTickError", "NodeType", "Observer", "Parallel", "Param", "ParamError", "Port", "Precondition",
     "ReactiveFallback", "ReactiveSequence", "Repeat", "Retry", "RunOnce", "Scope", "Scripted", "Sequence",
     "SequenceWithMemory", "StatefulAction", "Status", "StatusChange", "StatusRecorder", "SubTree", "Switch",
-    "SyncAction", "TickEvent", "Timeout", "WhileDoElse", "register_builtins", "register_node",
+    "SyncAction", "TickEvent", "Timeout", "WhileDoElse", "register_builtins", "register_node", "render_tree", "to_dot",
 ]

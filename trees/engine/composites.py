@@ -129,8 +129,11 @@ def resolve_threshold(value: int, count: int, what: str) -> int:
 
 
 class Parallel(ControlNode):
-    """Ticks all unfinished children each tick; SUCCESS at `success_count` successes, FAILURE at
-    `failure_count` failures or once success is out of reach; the rest are halted at once."""
+    """Ticks every unfinished child each tick; stops as soon as the outcome is decided.
+
+    SUCCESS at `success_count` successes, FAILURE at `failure_count` failures or once success is out of
+    reach; the children still running are halted at once.
+    """
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("success_count", int, -1, doc="successes needed (negative: all but n-1, so -1 = all)"),
@@ -185,8 +188,10 @@ class Parallel(ControlNode):
 
 
 class IfThenElse(ControlNode):
-    """Child 0 is the condition, ticked until it finishes; then child 1 (SUCCESS) or child 2 (FAILURE)
-    runs to completion without re-checking; with two children a false condition gives FAILURE."""
+    """If child 0 succeeds run child 1, else child 2 (FAILURE without one); no re-check while running.
+
+    The condition is ticked until it finishes; the chosen branch then runs to completion.
+    """
 
     min_children: ClassVar[int] = 2
     max_children: ClassVar[int | None] = 3
@@ -220,8 +225,10 @@ class IfThenElse(ControlNode):
 
 
 class WhileDoElse(ControlNode):
-    """Reactive IfThenElse: the condition (child 0) is ticked every tick, and a change of its answer
-    halts the branch that was running before the other one is ticked."""
+    """Reactive IfThenElse: the condition (child 0) is re-ticked every tick.
+
+    A change of its answer halts the branch that was running before the other one is ticked.
+    """
 
     min_children: ClassVar[int] = 2
     max_children: ClassVar[int | None] = 3
@@ -242,8 +249,10 @@ class WhileDoElse(ControlNode):
 
 
 class Switch(ControlNode):
-    """Ticks the child whose case equals the `variable` entry (compared as values, then as strings);
-    the last child is the default. A change of case halts the child that was running."""
+    """Ticks the child whose case equals the `variable` entry; the last child is the default.
+
+    Cases compare as values, then as strings. A change of case halts the child that was running.
+    """
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("cases", list, doc="case values, one per child except the last (the default)"),

@@ -8,7 +8,6 @@ from trees.engine.node import _MISSING, FAILURE, RUNNING, SUCCESS, Decorator, No
 from trees.engine.schema import NodeConfigError, Param, Port
 from trees.engine.status import Status
 
-
 # Sim clocks accumulate dt in floats; a wait of 0.5 s at 0.1 s per tick must end on the 5th tick.
 _TIME_EPS = 1e-9
 
@@ -40,8 +39,10 @@ class ForceFailure(Decorator):
 
 
 class Retry(Decorator):
-    """Re-runs a failing child up to `num_attempts` times (-1: forever), one attempt per tick,
-    returning RUNNING in between; SUCCESS as soon as an attempt succeeds."""
+    """Re-runs a failing child up to `num_attempts` times (-1: forever), one attempt per tick.
+
+    Returns RUNNING between attempts; SUCCESS as soon as an attempt succeeds.
+    """
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("num_attempts", int, doc="attempts in all, including the first (-1: unlimited)"),
@@ -75,8 +76,10 @@ class Retry(Decorator):
 
 
 class Repeat(Decorator):
-    """Runs a succeeding child `num_cycles` times (-1: forever), one cycle per tick, RUNNING in between;
-    FAILURE as soon as a cycle fails."""
+    """Runs a succeeding child `num_cycles` times (-1: forever), one cycle per tick.
+
+    Returns RUNNING between cycles; FAILURE as soon as a cycle fails.
+    """
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("num_cycles", int, doc="successful cycles needed (-1: repeat until the child fails)"),
@@ -110,8 +113,10 @@ class Repeat(Decorator):
 
 
 class Timeout(Decorator):
-    """Halts the child and fails once `seconds` of clock time have passed since its first tick;
-    the check is made at each tick, before the child is ticked."""
+    """Halts the child and fails once `seconds` of clock time have passed since its first tick.
+
+    The check is made at each tick, before the child is ticked.
+    """
 
     PARAMS: ClassVar[tuple[Param, ...]] = (Param("seconds", float, unit="s", doc="time allowed"),)
 
@@ -144,8 +149,10 @@ class Timeout(Decorator):
 
 
 class Delay(Decorator):
-    """Returns RUNNING for `seconds` of clock time, then ticks the child; the wait restarts after the
-    child finishes or the node is halted."""
+    """Returns RUNNING for `seconds` of clock time, then ticks the child.
+
+    The wait starts again after the child finishes or the node is halted.
+    """
 
     PARAMS: ClassVar[tuple[Param, ...]] = (Param("seconds", float, unit="s", doc="wait before the child"),)
 
@@ -209,8 +216,10 @@ _ELSE_STATUSES = {"FAILURE": FAILURE, "SUCCESS": SUCCESS, "RUNNING": RUNNING}
 
 
 class Precondition(Decorator):
-    """Ticks the child only if the `value` entry equals `equals`, else returns `else_status`;
-    the check is made when the child starts, not again while it is RUNNING (BT.CPP v4)."""
+    """Ticks the child only if the `value` entry equals `equals`, else returns `else_status`.
+
+    The check is made when the child starts, not again while it is RUNNING (BT.CPP v4).
+    """
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("equals", object, doc="the value the entry must have"),
@@ -233,8 +242,10 @@ class Precondition(Decorator):
 
 
 class SubTree(Decorator):
-    """A subtree instance: its child runs in its own blackboard scope, with `remap` (local entry ->
-    parent entry) and optional `autoremap` (every local entry is the parent's entry of the same name)."""
+    """A subtree instance: its child runs in its own blackboard scope.
+
+    `remap` maps local entry -> parent entry; `autoremap` shares every name with the parent scope.
+    """
 
     free_remap: ClassVar[bool] = True
     PARAMS: ClassVar[tuple[Param, ...]] = (
