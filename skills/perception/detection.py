@@ -10,7 +10,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from skills.perception.cloud import view_points
-from skills.perception.identification import Hypothesis, match_pieces, observe_grid, table_tree
+from skills.perception.identification import Hypothesis, TableRaster, match_pieces, observe_grid, table_raster
 from skills.perception.piece_models import PieceModel, all_piece_models
 from skills.perception.registration import ModelFit, RegistrationSettings, register_to_model
 from skills.perception.rigid import apply
@@ -40,13 +40,13 @@ class DetectionSettings:
     """Tunable thresholds of the detection pipeline (metres unless stated)."""
 
     cube_size: float = DEFAULT_LAYOUT.cube_size
-    stride: int = 2  # use every stride-th pixel in each direction
+    stride: int = 3  # use every stride-th pixel in each direction
     table_clearance: float = 0.004
     max_height: float = 0.12
     xy_min: tuple[float, float] = (-1.0, -1.0)
     xy_max: tuple[float, float] = (1.0, 1.0)
     min_segment_points: int = 60
-    max_fit_points: int = 800
+    max_fit_points: int = 400
     hypotheses_to_fit: int = 6
     min_inlier_fraction: float = 0.8
     min_coverage: float = 0.5
@@ -94,7 +94,7 @@ def _coverage(model: PieceModel, pose: np.ndarray, observed: cKDTree, cameras: n
 
 
 def _fit_segment(
-    segment: Segment, plane: Plane, table: cKDTree, cameras: np.ndarray, models: dict[str, PieceModel],
+    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[_Candidate]:
     grid = observe_grid(segment.points, plane, settings.cube_size, table)
@@ -140,7 +140,7 @@ def detect_pieces(
     on_table, above = split_table(points, plane, settings.table_clearance)
     in_area = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
     above &= in_area & (plane.height(points) < settings.max_height)
-    table = table_tree(points[on_table & in_area][::3], plane)
+    table = table_raster(points[on_table & in_area][::2], plane)
     segments = segment_objects(points[above], None if colors is None else colors[above],
                                min_points=settings.min_segment_points)
 
@@ -161,7 +161,7 @@ def detect_pieces(
 
 
 def _split_touching(
-    segment: Segment, plane: Plane, table: cKDTree, cameras: np.ndarray, models: dict[str, PieceModel],
+    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[tuple[Segment, list[_Candidate]]]:
     # Touching pieces form one voxel component; their colours usually differ, so try 2 then 3 colour parts.

@@ -14,8 +14,6 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy.spatial import cKDTree
-
 from skills.perception.piece_models import PieceModel
 from skills.perception.rigid import make_transform
 from skills.perception.table_plane import Plane
@@ -52,13 +50,40 @@ def _plane_axes(plane: Plane) -> np.ndarray:
     return np.column_stack([e1, np.cross(n, e1), n])
 
 
+@dataclass(frozen=True)
+class TableRaster:
+    """Where the table top was seen: a boolean raster over in-plane coordinates (cells of `resolution` m)."""
+
+    seen: np.ndarray
+    origin: np.ndarray
+    resolution: float
+
+    def seen_at(self, uv: np.ndarray) -> np.ndarray:
+        """Whether the table was seen at each in-plane position (N, 2)."""
+        index = np.floor((uv - self.origin) / self.resolution).astype(int)
+        inside = np.all((index >= 0) & (index < self.seen.shape), axis=1)
+        result = np.zeros(len(uv), dtype=bool)
+        result[inside] = self.seen[index[inside, 0], index[inside, 1]]
+        return result
+
+
+def table_raster(table_points: np.ndarray, plane: Plane, resolution: float = 0.004) -> TableRaster:
+    """Rasterise the table points (base frame) in the plane's own coordinates."""
+    uv = (table_points @ _plane_axes(plane))[:, :2]
+    origin = uv.min(axis=0) - resolution
+    index = np.floor((uv - origin) / resolution).astype(int)
+    seen = np.zeros(tuple(index.max(axis=0) + 2), dtype=bool)
+    seen[index[:, 0], index[:, 1]] = True
+    return TableRaster(seen, origin, resolution)
+
+
 def observe_grid(
-    points: np.ndarray, plane: Plane, cube_size: float, table_points: cKDTree | None = None
+    points: np.ndarray, plane: Plane, cube_size: float, table: TableRaster | None = None
 ) -> ObservedGrid:
     """Quantise a segment's base-frame points into column heights on its own lattice.
 
-    `table_points` (a tree over table-point (u, v) in the plane frame, see `table_tree`) marks cells where
-    the table is visible as empty; without it, cells with no segment points are unknown.
+    `table` marks cells whose centre shows the table as empty; without it, cells with no segment points
+    are unknown.
     """
     axes = _plane_axes(plane)
     local = points @ axes
@@ -83,22 +108,19 @@ def observe_grid(
     np.maximum.at(top, (index[inside, 0], index[inside, 1]), local[inside, 2])
     heights = np.where(np.isfinite(top), np.round(top / cube_size), UNKNOWN).astype(np.int64)
     heights[(heights == 0)] = UNKNOWN
-    if table_points is not None:
+    if table is not None:
         centres = (np.indices(tuple(shape)).reshape(2, -1).T + 0.5) * cube_size + corner
-        centres_plane = centres @ planar.T
-        counts = np.array([len(v) for v in table_points.query_ball_point(centres_plane, 0.3 * cube_size)])
-        empty = (counts >= 3).reshape(tuple(shape)) & (heights == UNKNOWN)
+        # The table must show at the centre and around it: one stray return between pieces is not enough.
+        seen = np.ones(len(centres), dtype=bool)
+        for du, dv in ((0, 0), (0.2, 0.2), (-0.2, 0.2), (0.2, -0.2), (-0.2, -0.2)):
+            seen &= table.seen_at((centres + np.array([du, dv]) * cube_size) @ planar.T)
+        empty = seen.reshape(tuple(shape)) & (heights == UNKNOWN)
         heights[empty] = 0
     in_plane = np.eye(3)
     in_plane[:2, :2] = planar
     rotation = axes @ in_plane
     origin = axes @ np.array([*(planar @ corner), plane.offset])
     return ObservedGrid(heights, make_transform(rotation, origin))
-
-
-def table_tree(table_points: np.ndarray, plane: Plane) -> cKDTree:
-    """A tree over table points' in-plane coordinates, as `observe_grid` expects."""
-    return cKDTree((table_points @ _plane_axes(plane))[:, :2])
 
 
 def match_pieces(

@@ -4,6 +4,7 @@ pose covariance from the point-to-plane normal equations at the solution."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from kiss_icp.mapping import VoxelHashMap
@@ -57,6 +58,12 @@ def _model_map(model: PieceModel, settings: RegistrationSettings) -> VoxelHashMa
     return voxel_map
 
 
+@cache
+def _registration(max_iterations: int, convergence: float) -> Registration:
+    # Reused: the first alignment of a fresh object pays for setting up its thread arena.
+    return Registration(max_num_iterations=max_iterations, convergence_criterion=convergence, max_num_threads=1)
+
+
 def register_to_model(
     points: np.ndarray,
     model: PieceModel,
@@ -65,9 +72,7 @@ def register_to_model(
 ) -> ModelFit:
     """Refine `initial_pose` (model -> base) so the model surface explains the base-frame `points`."""
     settings = settings or RegistrationSettings()
-    registration = Registration(
-        max_num_iterations=settings.max_iterations, convergence_criterion=settings.convergence, max_num_threads=1
-    )
+    registration = _registration(settings.max_iterations, settings.convergence)
     points = np.ascontiguousarray(points, dtype=np.float64)
     # align_points_to_map returns the transform that carries the given points into the map (model) frame.
     base_to_model = registration.align_points_to_map(
