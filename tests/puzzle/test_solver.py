@@ -96,3 +96,25 @@ def test_partial_cover_from_an_occupied_state(all_ids):
 def test_unknown_up_to_is_rejected():
     with pytest.raises(ValueError, match="up_to"):
         solver.solution_ids(CUBE, up_to="mirror")
+
+
+@pytest.mark.parametrize("name", ["bathtub", "canopy", "chair"])
+def test_symmetry_expansion_equals_the_plain_search_on_other_figures(name):
+    from world_model.puzzle.figure import named_figure
+
+    figure = named_figure(name)
+    board = board_of(figure.cells)
+    found = solver.solution_ids(board)
+    assert len(found) == len(set(found)) and set(found) == set(solver.cover_ids(board))
+    for ids in found:
+        assert is_exact_cover(solver.to_solution(board, ids), figure.cells)
+
+
+def test_mirror_letters_are_right():
+    from world_model.puzzle.pieces import piece_by_name
+    from world_model.puzzle.rotations import normalize, orientations
+    from world_model.puzzle.symmetry import MIRROR_LETTER
+
+    for letter, image in MIRROR_LETTER.items():
+        mirrored = normalize([(-x, y, z) for x, y, z in piece_by_name(letter).cells])
+        assert mirrored in orientations(piece_by_name(image).cells)

@@ -12,6 +12,7 @@ from functools import cache
 import numpy as np
 
 from world_model.puzzle.board import Board
+from world_model.puzzle.pieces import PIECE_LETTERS
 from world_model.puzzle.placements import Cell
 from world_model.puzzle.rotations import ROTATIONS
 
@@ -77,10 +78,20 @@ def _figure_symmetries(figure: frozenset[Cell], reflections: bool) -> tuple[Symm
 @cache
 def placement_permutation(board: Board, symmetry: Symmetry) -> tuple[int, ...]:
     """For each placement id of the board, the id of its image under a symmetry of the figure."""
+    positions = {c: i for i, c in enumerate(board.cells)}
+    try:
+        cell_image = [positions[symmetry.apply(c)] for c in board.cells]
+    except KeyError:
+        raise ValueError(f"{symmetry} is not a symmetry of this figure") from None
+    by_mask = {(board.piece_of[i], m): i for i, m in enumerate(board.masks)}
+    letters = PIECE_LETTERS
+    piece_image = [letters.index(symmetry.letter(letter)) for letter in letters]
     image = []
-    for p in board.placements:
-        target = board.id_of_cells(symmetry.letter(p.piece), (symmetry.apply(c) for c in p.cells))
-        if target is None:
-            raise ValueError(f"{symmetry} is not a symmetry of this figure")
-        image.append(target)
+    for pid, mask in enumerate(board.masks):
+        moved = 0
+        while mask:
+            low = mask & -mask
+            moved |= 1 << cell_image[low.bit_length() - 1]
+            mask ^= low
+        image.append(by_mask[(piece_image[board.piece_of[pid]], moved)])
     return tuple(image)

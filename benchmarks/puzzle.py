@@ -1,0 +1,149 @@
+"""Benchmark of the puzzle model: first cube solution, all 11,520, completion checks, assembly orders.
+
+Prints a table of medians (the machine is noisy) and ends with
+`cube: <N> solutions in <S> s; first in <M> ms`. "cold" rebuilds every table first (bitset board, symmetry
+permutations; the piece orientations stay cached), "warm" reuses them.
+Run: .venv/bin/python benchmarks/puzzle.py [--repeats 5] [--states 300] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from world_model.puzzle import assembly, board, solver, symmetry
+from world_model.puzzle.action_space import ACTION_PIECE, CUBE_CELLS
+from world_model.puzzle.completion import Completer
+
+TARGETS_MS = {"first": 5.0, "all": 1000.0, "completion": 2.0, "order": 1.0}
+
+
+def clear_caches() -> None:
+    """Forget every table built from the figure so the next call pays for all of it."""
+    board.board_for.cache_clear()
+    solver._TABLES.clear()
+    symmetry._figure_symmetries.cache_clear()
+    symmetry.placement_permutation.cache_clear()
+
+
+def median_ms(fn: Callable[[], object], repeats: int, cold: bool) -> tuple[float, object]:
+    """Median wall time of fn in ms over `repeats` runs, and its last result."""
+    times, result = [], None
+    for _ in range(repeats):
+        if cold:
+            clear_caches()
+        start = time.perf_counter()
+        result = fn()
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times), result
+
+
+def played_states(n: int, rng: random.Random) -> list[tuple[int, int]]:
+    """Partial states reached by random legal (buildable) placements in a random piece order, 1-6 pieces."""
+    from world_model.puzzle import cube_oracle
+
+    states = []
+    while len(states) < n:
+        occ, rem = 0, 127
+        order = list(range(7))
+        rng.shuffle(order)
+        for piece in order[: rng.randint(1, 6)]:
+            legal = np.flatnonzero(cube_oracle.legal_actions(occ, rem) & (ACTION_PIECE == piece))
+            if len(legal) == 0:
+                break
+            occ, rem = cube_oracle.after(occ, rem, int(rng.choice(legal)))
+        if rem != 127:
+            states.append((occ, rem))
+    return states
+
+
+def per_item_ms(items, fn) -> list[float]:
+    """Wall time of fn(item) in ms for each item."""
+    out = []
+    for item in items:
+        start = time.perf_counter()
+        fn(item)
+        out.append((time.perf_counter() - start) * 1e3)
+    return out
+
+
+def main() -> int:
+    """Run the benchmark and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="runs per timing (median reported)")
+    parser.add_argument(
+        "--states", type=int, default=300, help="random partial states for the completion check"
+    )
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    rng = random.Random(args.seed)
+    rows: list[tuple[str, float, str]] = []
+
+    first_cold, _ = median_ms(lambda: solver.first_solution(CUBE_CELLS), args.repeats, cold=True)
+    first_warm, first = median_ms(lambda: solver.first_solution(CUBE_CELLS), args.repeats * 20, cold=False)
+    assert first is not None and len(first) == 7
+    rows.append(("first solution, cold (tables built)", first_cold, ""))
+    rows.append(("first solution, warm", first_warm, f"target <= {TARGETS_MS['first']:.0f} ms"))
+
+    cube = board.board_of(CUBE_CELLS)
+    all_cold, _ = median_ms(lambda: solver.solution_ids(board.board_of(CUBE_CELLS)), args.repeats, cold=True)
+    all_warm, all_ids = median_ms(lambda: solver.solution_ids(cube), args.repeats, cold=False)
+    n_solutions = len(set(all_ids))
+    rows.append((f"all {n_solutions} solutions, cold (symmetry: P fixed per orbit)", all_cold, ""))
+    rows.append((f"all {n_solutions} solutions, warm", all_warm, f"target <= {TARGETS_MS['all']:.0f} ms"))
+    rot_ms, rot = median_ms(lambda: solver.solution_ids(cube, "rotation"), args.repeats, cold=False)
+    refl_ms, refl = median_ms(
+        lambda: solver.solution_ids(cube, "rotation+reflection"), args.repeats, cold=False
+    )
+    rows.append((f"{len(rot)} solutions up to rotation", rot_ms, ""))
+    rows.append((f"{len(refl)} solutions up to rotation and reflection", refl_ms, ""))
+    plain_ms, plain = median_ms(lambda: solver.cover_ids(cube), 1, cold=False)
+    rows.append((f"all {len(plain)} by the plain bitset search (no symmetry)", plain_ms, "reference"))
+
+    states = played_states(args.states, rng)
+    for buildable in (True, False):
+        completer = Completer(cube, buildable=buildable)
+
+        def check(state, completer=completer):
+            completer.memo.clear()
+            return completer.completable(*state)
+
+        times = per_item_ms(states, check)
+        share = sum(check(s) for s in states) / len(states)
+        label = "buildable" if buildable else "cover only"
+        rows.append(
+            (
+                f"completion check ({label}), {len(states)} random states, {share:.0%} completable",
+                statistics.median(times),
+                f"p90 {np.percentile(times, 90):.2f}, max {max(times):.1f} ms"
+                + (f"; target <= {TARGETS_MS['completion']:.0f} ms" if buildable else ""),
+            )
+        )
+
+    sample = rng.sample(all_ids, min(2000, len(all_ids)))
+    order_times = per_item_ms(sample, lambda ids: assembly.order_ids(cube, ids))
+    rows.append(
+        (
+            f"executable order of a solution, {len(sample)} solutions",
+            statistics.median(order_times),
+            f"max {max(order_times):.3f} ms; target <= {TARGETS_MS['order']:.0f} ms",
+        )
+    )
+    best_times = per_item_ms(sample[:500], lambda ids: assembly.best_order_ids(cube, ids))
+    rows.append(("best order by cost (exact over subsets), 500 solutions", statistics.median(best_times), ""))
+
+    width = max(len(r[0]) for r in rows)
+    print(f"{'measure':<{width}}  {'median ms':>10}  note")
+    for label, ms, note in rows:
+        print(f"{label:<{width}}  {ms:>10.3f}  {note}")
+    print(f"cube: {n_solutions} solutions in {all_warm / 1e3:.3f} s; first in {first_warm:.3f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
