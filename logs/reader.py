@@ -186,7 +186,8 @@ class RunLog:
         """The tree's nodes as written at the start (empty if the log has none)."""
         for item in self.messages(tp.TREE_STRUCTURE.name):
             return [TreeNodeInfo(id=n.id, parent_id=None if n.parent_id < 0 else n.parent_id, name=n.name,
-                                 path=n.path, type=n.type, params={kv.key: kv.value for kv in n.params})
+                                 path=n.path, type=n.type, params={kv.key: kv.value for kv in n.params},
+                                 kind=n.kind)
                     for n in item.msg.nodes]
         return []
 

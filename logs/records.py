@@ -38,7 +38,7 @@ class Transform:
 
 @dataclass(frozen=True, slots=True)
 class TreeNodeInfo:
-    """One node of a tree: engine id, parent id (None for the root), name, path, type and parameters."""
+    """One node of a tree: engine id, parent id (None for the root), name, path, type, kind and parameters."""
 
     id: int
     parent_id: int | None
@@ -46,6 +46,7 @@ class TreeNodeInfo:
     path: str
     type: str
     params: Mapping[str, Any] = field(default_factory=dict)
+    kind: str = ""  # action, condition, control or decorator
 
 
 @dataclass(frozen=True, slots=True)

@@ -207,7 +207,7 @@ def tree_structure(ns: int, tree_name: str, nodes: Iterable[TreeNodeInfo]) -> Ms
         "stamp": stamp(ns),
         "tree_name": tree_name,
         "nodes": [{"id": n.id, "parent_id": -1 if n.parent_id is None else n.parent_id, "name": n.name,
-                   "path": n.path, "type": n.type, "params": key_values(n.params)} for n in nodes],
+                   "path": n.path, "type": n.type, "kind": n.kind, "params": key_values(n.params)} for n in nodes],
     }
 
 

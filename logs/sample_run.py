@@ -38,15 +38,16 @@ SKILLS: tuple[tuple[str, str, float], ...] = (
     ("verify", "Verify", 1.2),
 )
 JOINT_NAMES: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, 7))
-# The cube's seven pieces in one solution (letter, orientation index, cells).
+# One solution of the cube in a buildable order (pieces lowered straight down), as world_model.puzzle's solver
+# and find_order give it; fixed here so the sample run needs no search.
 CUBE_SOLUTION: tuple[PlacedPiece, ...] = (
-    PlacedPiece("V", 0, ((0, 0, 0), (1, 0, 0), (0, 1, 0))),
-    PlacedPiece("L", 5, ((2, 0, 0), (2, 1, 0), (2, 2, 0), (1, 2, 0))),
-    PlacedPiece("T", 3, ((1, 1, 0), (0, 2, 0), (0, 2, 1), (0, 2, 2))),
-    PlacedPiece("Z", 7, ((0, 0, 1), (1, 0, 1), (1, 1, 1), (2, 1, 1))),
-    PlacedPiece("A", 2, ((0, 1, 1), (0, 0, 2), (0, 1, 2), (1, 0, 2))),
-    PlacedPiece("B", 9, ((2, 0, 1), (2, 0, 2), (1, 2, 1), (2, 2, 1))),
-    PlacedPiece("P", 1, ((1, 1, 2), (2, 1, 2), (1, 2, 2), (2, 2, 2))),
+    PlacedPiece("V", 3, ((1, 1, 0), (2, 0, 0), (2, 1, 0))),
+    PlacedPiece("L", 5, ((0, 2, 0), (0, 2, 1), (1, 2, 0), (2, 2, 0))),
+    PlacedPiece("P", 0, ((0, 0, 0), (0, 0, 1), (0, 1, 0), (1, 0, 0))),
+    PlacedPiece("A", 8, ((0, 1, 1), (0, 1, 2), (0, 2, 2), (1, 1, 1))),
+    PlacedPiece("B", 5, ((1, 1, 2), (1, 2, 1), (1, 2, 2), (2, 2, 1))),
+    PlacedPiece("Z", 8, ((2, 0, 1), (2, 1, 1), (2, 1, 2), (2, 2, 2))),
+    PlacedPiece("T", 2, ((0, 0, 2), (1, 0, 1), (1, 0, 2), (2, 0, 2))),
 )
 CUBE_CELLS = tuple((x, y, z) for z in range(3) for y in range(3) for x in range(3))
 
@@ -62,19 +63,19 @@ class SampleTree:
 
 def sample_tree(pieces: tuple[str, ...]) -> SampleTree:
     """A root Sequence 'assemble' with one Sequence per piece of the five skills each."""
-    nodes = [TreeNodeInfo(0, None, "assemble", "assemble", "Sequence", {})]
+    nodes = [TreeNodeInfo(0, None, "assemble", "assemble", "Sequence", {}, "control")]
     piece_ids: dict[str, int] = {}
     skill_ids: dict[tuple[str, str], int] = {}
     for letter in pieces:
         pid = len(nodes)
         piece_ids[letter] = pid
         nodes.append(TreeNodeInfo(pid, 0, f"piece_{letter}", f"assemble/piece_{letter}", "Sequence",
-                                  {"piece": letter}))
+                                  {"piece": letter}, "control"))
         for name, type_name, duration in SKILLS:
             sid = len(nodes)
             skill_ids[(letter, name)] = sid
             nodes.append(TreeNodeInfo(sid, pid, name, f"assemble/piece_{letter}/{name}", type_name,
-                                      {"piece": letter, "nominal_s": duration}))
+                                      {"piece": letter, "nominal_s": duration}, "action"))
     return SampleTree(tuple(nodes), piece_ids, skill_ids)
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import IO, Any
@@ -159,9 +159,10 @@ class RunLogger:
         else:
             self._touch(event.time)
 
-    def log_tree(self, nodes: Iterable[Any], tree_name: str = "", time_s: float | None = None) -> None:
-        """The tree structure, once: TreeNodeInfo records or any objects with id, parent_id, name, path, type,
-        params attributes (such as the engine's node descriptions)."""
+    def log_tree(self, tree: Any, tree_name: str = "", time_s: float | None = None) -> None:
+        """The tree structure, once: a BehaviorTree (its `structure()`), the engine's NodeInfo records, or
+        TreeNodeInfo records."""
+        nodes = tree.structure() if hasattr(tree, "structure") else tree
         infos = [n if isinstance(n, TreeNodeInfo) else _node_info(n) for n in nodes]
         t = self._now(time_s)
         ns = self._ns(t)
@@ -392,13 +393,15 @@ def _rcl_level(level: int) -> int:
 
 
 def _node_info(node: Any) -> TreeNodeInfo:
+    """The engine's NodeInfo (or anything shaped like it) as a TreeNodeInfo."""
     try:
+        type_name = node.type_name if hasattr(node, "type_name") else node.type
         return TreeNodeInfo(id=int(node.id), parent_id=None if node.parent_id is None else int(node.parent_id),
-                            name=str(node.name), path=str(node.path), type=str(node.type),
-                            params=dict(getattr(node, "params", None) or {}))
+                            name=str(node.name), path=str(node.path), type=str(type_name),
+                            params=dict(getattr(node, "params", None) or {}), kind=str(getattr(node, "kind", "")))
     except AttributeError as exc:
-        raise TypeError(f"cannot log tree node {node!r}: {exc}; expected id, parent_id, name, path, type, "
-                        "params") from exc
+        raise TypeError(f"cannot log tree node {node!r}: {exc}; expected id, parent_id, name, path, type_name, "
+                        "kind, params") from exc
 
 
 class _RosoutHandler(logging.Handler):

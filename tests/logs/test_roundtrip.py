@@ -80,7 +80,7 @@ def test_typed_queries_read_back_what_was_written(tmp_path: Path) -> None:
         assert run.outcome[0] == "failure"  # from the last root tick
         assert run.tree_structure() == [TreeNodeInfo(n.id, n.parent_id, n.name, n.path, n.type,
                                                      {k: str(v) if isinstance(v, str) else repr(v)
-                                                      for k, v in n.params.items()}) for n in tree.nodes]
+                                                      for k, v in n.params.items()}, n.kind) for n in tree.nodes]
         assert run.statuses_at(1.0) == {1: "RUNNING", 2: "RUNNING"}
         assert run.statuses_at(1.25) == {1: "RUNNING", 2: "FAILURE"}
         assert run.statuses_at(0.4) == {}

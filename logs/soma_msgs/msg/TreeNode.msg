@@ -7,4 +7,6 @@ string name
 string path
 # Registered node type, e.g. Sequence, Retry, PlanGrasp.
 string type
+# action, condition, control or decorator.
+string kind
 soma_msgs/KeyValue[] params

@@ -1,0 +1,154 @@
+"""PNG plots of a run log: a Gantt chart of skill activity, joint positions over time, placement decisions."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from logs.reader import RunLog, StatusRecord
+from logs.records import TreeNodeInfo
+from logs.ros_messages import PIECE_COLORS
+
+_OUTCOME_COLORS = {"SUCCESS": "#4caf50", "FAILURE": "#e53935", "IDLE": "#9e9e9e", "RUNNING": "#fbc02d"}
+
+
+@dataclass(frozen=True, slots=True)
+class Activity:
+    """One stretch of a leaf running: node, start and end times, and how it ended (SUCCESS, FAILURE, IDLE
+    when halted, RUNNING when the log ends first)."""
+
+    node_id: int
+    path: str
+    type: str
+    start: float
+    end: float
+    result: str
+
+
+def leaf_activities(nodes: list[TreeNodeInfo], changes: list[StatusRecord], end_time: float) -> list[Activity]:
+    """Every RUNNING stretch of every leaf (a node without children), in start order."""
+    parents = {n.parent_id for n in nodes}
+    leaves = {n.id: n for n in nodes if n.id not in parents}
+    open_since: dict[int, float] = {}
+    out: list[Activity] = []
+    for c in changes:
+        leaf = leaves.get(c.node_id)
+        if leaf is None:
+            continue
+        if c.new == "RUNNING":
+            open_since.setdefault(c.node_id, c.time)
+        elif c.node_id in open_since:
+            out.append(Activity(c.node_id, leaf.path, leaf.type, open_since.pop(c.node_id), c.time, c.new))
+        elif c.new in ("SUCCESS", "FAILURE"):  # a leaf that finished within one tick
+            out.append(Activity(c.node_id, leaf.path, leaf.type, c.time, c.time, c.new))
+    for node_id, start in open_since.items():
+        out.append(Activity(node_id, leaves[node_id].path, leaves[node_id].type, start, end_time, "RUNNING"))
+    return sorted(out, key=lambda a: (a.start, a.node_id))
+
+
+def _figure(width: float, height: float):  # noqa: ANN202 - matplotlib types stay local
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt, plt.figure(figsize=(width, height), dpi=100)
+
+
+def _empty(ax, text: str) -> None:  # noqa: ANN001
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="#777")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def plot_gantt(log: RunLog, path: Path) -> Path:
+    """One row per skill type, one bar per time a leaf of that type ran, coloured by how it ended."""
+    acts = leaf_activities(log.tree_structure(), log.status_changes(), log.duration)
+    types = list(dict.fromkeys(a.type for a in acts))
+    plt, fig = _figure(11, 1.2 + 0.45 * max(1, len(types)))
+    ax = fig.add_subplot(111)
+    if not acts:
+        _empty(ax, "no leaf activity logged")
+    else:
+        row = {t: i for i, t in enumerate(types)}
+        min_width = max(log.duration, 1e-3) / 400  # instantaneous leaves stay visible
+        for a in acts:
+            ax.barh(row[a.type], max(a.end - a.start, min_width), left=a.start, height=0.6,
+                    color=_OUTCOME_COLORS.get(a.result, "#607d8b"), edgecolor="black", linewidth=0.3)
+        ax.set_yticks(range(len(types)), types)
+        ax.invert_yaxis()
+        ax.set_xlabel("time since start (s)")
+        handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in _OUTCOME_COLORS.values()]
+        ax.legend(handles, ["success", "failure", "halted", "still running"], loc="lower right", fontsize=8,
+                  ncol=4, bbox_to_anchor=(1.0, 1.0), frameon=False)
+    ax.set_title(f"Skill activity — {log.mission or log.path.name}", loc="left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_joints(log: RunLog, path: Path) -> Path:
+    """Joint positions (deg) over time from /joint_states."""
+    names, times, rows = log.joint_states()
+    plt, fig = _figure(11, 4)
+    ax = fig.add_subplot(111)
+    if not times:
+        _empty(ax, "no joint states logged")
+    else:
+        for j, name in enumerate(names):
+            ax.plot(times, [math.degrees(r[j]) if j < len(r) else math.nan for r in rows], label=name, lw=1)
+        ax.set_xlabel("time since start (s)")
+        ax.set_ylabel("position (deg)")
+        ax.legend(loc="upper right", fontsize=8, ncol=min(6, len(names)))
+        ax.grid(alpha=0.3)
+    ax.set_title("Joint positions")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_placements(log: RunLog, path: Path) -> Path:
+    """Each placement decision over time: chosen Q-value (with the best alternatives) and the mask size."""
+    decisions = log.placements()
+    plt, fig = _figure(11, 5)
+    ax_q = fig.add_subplot(211)
+    ax_m = fig.add_subplot(212, sharex=ax_q)
+    if not decisions:
+        _empty(ax_q, "no placement decisions logged")
+        _empty(ax_m, "")
+    else:
+        times = [t for t, _ in decisions]
+        colors = [PIECE_COLORS.get(d.piece, (0.5, 0.5, 0.5, 1.0)) for _, d in decisions]
+        for t, d in decisions:
+            alts = [q for _, q in d.candidates[1:]]
+            ax_q.scatter([t] * len(alts), alts, marker="_", color="#999", s=60)
+        ax_q.scatter(times, [d.q_value for _, d in decisions], c=colors, edgecolor="black", s=50, zorder=3)
+        for t, d in decisions:
+            ax_q.annotate(f"{d.piece} ({d.source})", (t, d.q_value), textcoords="offset points", xytext=(4, 6),
+                          fontsize=7)
+        ax_q.set_ylabel("Q-value")
+        ax_q.grid(alpha=0.3)
+        width = max(log.duration, 1.0) / max(60, 4 * len(decisions))
+        ax_m.bar(times, [d.mask_size for _, d in decisions], width=width, color=colors, edgecolor="black")
+        ax_m.set_ylabel("legal actions (mask size)")
+        ax_m.set_xlabel("time since start (s)")
+        ax_m.grid(alpha=0.3)
+    ax_q.set_title("Placement decisions")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+PLOTS = (("skills_gantt.png", plot_gantt), ("joint_positions.png", plot_joints),
+         ("placements.png", plot_placements))
+
+
+def write_plots(log: RunLog, out_dir: str | Path) -> list[Path]:
+    """All three PNGs into `out_dir` (created if needed); returns their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return [fn(log, out / name) for name, fn in PLOTS]

@@ -1,0 +1,128 @@
+"""Crash behaviour: SIGKILL loses at most the last second (after `recover`), Ctrl-C and exceptions finish the
+file, and the background flush covers quiet spells."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from logs.reader import LogFileError, open_log
+from logs.recover import recover
+from logs.writer import open_run_log
+from trees.engine.events import StatusChange
+from trees.engine.status import Status
+
+REPO = Path(__file__).resolve().parents[2]
+
+# A run paced by the wall clock (as on the real cell): joint states at 100 Hz and a status change every 0.1 s.
+# It prints the clock time of every message after writing it, so the test knows what was logged.
+CHILD = r"""
+import sys, time
+from logs.writer import open_run_log
+from trees.engine.events import StatusChange
+from trees.engine.status import Status
+t0 = time.monotonic()
+with open_run_log(sys.argv[1], "crash_test", {"joint_states_hz": 100}) as log:
+    i = 0
+    while True:
+        t = time.monotonic() - t0
+        log.log_joint_state(t, ["joint_1"], [t])
+        if i % 10 == 0:
+            log.on_status_change(StatusChange(1, "root/a", Status.IDLE, Status.RUNNING, t))
+        print(f"{t:.4f}", flush=True)
+        i += 1
+        time.sleep(0.01)
+"""
+
+
+def _start(path: Path) -> subprocess.Popen[str]:
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    return subprocess.Popen([sys.executable, "-c", CHILD, str(path)], stdout=subprocess.PIPE, text=True, env=env,
+                            cwd=REPO)
+
+
+def _run_until(proc: subprocess.Popen[str], seconds: float) -> float:
+    assert proc.stdout is not None
+    last = 0.0
+    for line in proc.stdout:
+        last = float(line)
+        if last >= seconds:
+            break
+    return last
+
+
+def test_sigkill_then_recover_keeps_all_but_the_last_second(tmp_path: Path) -> None:
+    broken, fixed = tmp_path / "killed.mcap", tmp_path / "fixed.mcap"
+    proc = _start(broken)
+    last_written = _run_until(proc, 2.5)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=10)
+    assert proc.stdout is not None
+    for line in proc.stdout:  # anything printed between our read and the kill was written too
+        last_written = max(last_written, float(line))
+    with pytest.raises(LogFileError, match="truncated"):
+        open_log(broken)
+    result = recover(broken, fixed)
+    with open_log(fixed) as log:
+        assert log.outcome[0] == "unfinished"
+        _names, times, _rows = log.joint_states()
+        assert times == sorted(times) and times[0] == pytest.approx(0.0, abs=0.05)
+        assert times[-1] >= last_written - 1.0
+        # Nothing in the middle is missing: 100 Hz throttled from a ~90 Hz loop has no gap over 0.05 s.
+        assert max(b - a for a, b in zip(times, times[1:], strict=False)) < 0.05
+        assert log.status_changes()[-1].time >= last_written - 1.0
+    with AnyReader([fixed]) as reader:  # the salvaged file is whole for an independent reader too
+        assert result.messages == sum(1 for _ in reader.messages())
+
+
+def test_ctrl_c_leaves_a_finished_file(tmp_path: Path) -> None:
+    path = tmp_path / "interrupted.mcap"
+    proc = _start(path)
+    _run_until(proc, 0.5)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=10)
+    assert proc.returncode != 0
+    with open_log(path) as log:
+        assert log.outcome == ("interrupted", "Ctrl-C")
+        assert log.count("/joint_states") > 20
+
+
+def test_exception_in_the_run_finishes_the_file_with_the_error(tmp_path: Path) -> None:
+    path = tmp_path / "error.mcap"
+    with pytest.raises(RuntimeError), open_run_log(path, "boom") as log:
+        log.on_status_change(StatusChange(0, "root", Status.IDLE, Status.RUNNING, 0.1))
+        raise RuntimeError("driver exploded")
+    with open_log(path) as run:
+        assert run.outcome == ("error", "RuntimeError: driver exploded")
+        assert len(run.status_changes()) == 1
+
+
+def test_background_flush_saves_messages_written_before_a_quiet_spell(tmp_path: Path) -> None:
+    path, snapshot, fixed = tmp_path / "quiet.mcap", tmp_path / "copy.mcap", tmp_path / "fixed.mcap"
+    log = open_run_log(path, "quiet", {"flush_period": 0.2})
+    log.on_status_change(StatusChange(0, "root", Status.IDLE, Status.RUNNING, 0.01))
+    time.sleep(0.6)  # no more writes: only the timer can flush
+    shutil.copyfile(path, snapshot)  # what a SIGKILL now would leave on disk
+    log.finish()
+    recover(snapshot, fixed)
+    with open_log(fixed) as run:
+        assert [r.path for r in run.status_changes()] == ["root"]
+
+
+def test_recover_rejects_non_mcap_and_same_output(tmp_path: Path) -> None:
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"hello world")
+    with pytest.raises(LogFileError, match="not an MCAP file"):
+        recover(junk, tmp_path / "out.mcap")
+    with pytest.raises(LogFileError, match="different file"):
+        recover(junk, junk)
+    with pytest.raises(LogFileError, match="no such file"):
+        recover(tmp_path / "missing.mcap", tmp_path / "out.mcap")
