@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from trees.engine.node import _MISSING, FAILURE, RUNNING, SUCCESS, Decorator, Node
+from trees.engine.node import FAILURE, RUNNING, SUCCESS, Decorator, Node
 from trees.engine.schema import NodeConfigError, Param, Port
 from trees.engine.status import Status
 
@@ -212,6 +212,7 @@ class KeepRunningUntilFailure(Decorator):
         return FAILURE if self.child.tick() is FAILURE else RUNNING
 
 
+_ABSENT = object()
 _ELSE_STATUSES = {"FAILURE": FAILURE, "SUCCESS": SUCCESS, "RUNNING": RUNNING}
 
 
@@ -235,8 +236,8 @@ class Precondition(Decorator):
 
     def _tick(self) -> Status:
         if self.child.status is not RUNNING:
-            value = self.read("value", _MISSING)
-            if value is _MISSING or not (value == self.equals or str(value) == str(self.equals)):
+            value = self.read("value", _ABSENT)
+            if value is _ABSENT or not (value == self.equals or str(value) == str(self.equals)):
                 return self.else_status
         return self.child.tick()
 
