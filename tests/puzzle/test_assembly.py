@@ -30,17 +30,15 @@ def executable_by_cells(order, placed=()):
     return True
 
 
-def test_every_cube_solution_has_an_order_with_the_known_counts():
-    counts = [sum(1 for _ in assembly.all_order_ids(CUBE, ids)) for ids in ALL_IDS]
-    assert min(counts) == 6 and max(counts) == 132
-    assert round(statistics.mean(counts), 1) == 47.6
-
-
-def test_every_one_of_the_5040_piece_orders_builds_some_solution():
+def test_every_cube_solution_has_an_order_and_every_piece_order_builds_one():
+    counts = []
     piece_orders = set()
     for ids in ALL_IDS:
-        for order in assembly.all_order_ids(CUBE, ids):
-            piece_orders.add(tuple(CUBE.piece_of[i] for i in order))
+        orders = list(assembly.all_order_ids(CUBE, ids))
+        counts.append(len(orders))
+        piece_orders.update(tuple(CUBE.piece_of[i] for i in order) for order in orders)
+    assert min(counts) == 6 and max(counts) == 132
+    assert round(statistics.mean(counts), 1) == 47.6
     assert len(piece_orders) == 5040
 
 

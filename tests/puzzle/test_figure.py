@@ -116,3 +116,10 @@ def test_no_solution_is_reported_with_the_time():
 def test_render_layers_bottom_first():
     text = render_layers({(0, 0, 0): "A", (1, 0, 0): "B", (0, 1, 1): "C"})
     assert text.splitlines() == ["z=0   z=1", "AB    ..", "..    C."]
+
+
+def test_cube_figure_uses_the_action_space_cell_order():
+    from world_model.puzzle.action_space import CUBE_CELLS, cell_index
+
+    assert CUBE.cells == CUBE_CELLS
+    assert [cell_index(c) for c in CUBE.cells] == list(range(27))

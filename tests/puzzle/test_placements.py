@@ -42,7 +42,8 @@ figures = st.sets(st.tuples(*(st.integers(-1, 3),) * 3), min_size=1, max_size=30
 def test_placements_are_exactly_the_orientations_translated_inside(figure, letter):
     expected = set()
     for shape in orientations(piece_by_name(letter).cells):
-        for offset in itertools.product(range(-4, 5), repeat=3):
+        # Shapes span 0..2 and figure cells -1..3, so offsets -3..3 reach every fit.
+        for offset in itertools.product(range(-3, 4), repeat=3):
             cells = tuple(sorted(tuple(c + o for c, o in zip(cell, offset, strict=True)) for cell in shape))
             if set(cells) <= figure:
                 expected.add(cells)
