@@ -52,10 +52,10 @@ def error_at(container: Any, key: Any, message: str, found: str = "", expected: 
 
 
 def _suggest(word: str, options: Sequence[str]) -> str:
-    close = difflib.get_close_matches(word, list(options), n=3, cutoff=0.5)
+    close = difflib.get_close_matches(word, list(options), n=3, cutoff=0.6)
     if not close:
         lower = {o.lower(): o for o in options}
-        close = [lower[c] for c in difflib.get_close_matches(word.lower(), list(lower), n=3, cutoff=0.5)]
+        close = [lower[c] for c in difflib.get_close_matches(word.lower(), list(lower), n=3, cutoff=0.6)]
     return f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
 
 

@@ -13,7 +13,7 @@ import yaml
 from trees.mission.errors import Location, MissionError
 
 # Alias expansion can make a small file huge ("billion laughs"); missions are far below this.
-MAX_VALUES = 200_000
+MAX_VALUES = 100_000
 
 
 class LocatedDict(dict):
@@ -73,6 +73,15 @@ def _tab_at(text: str, mark: Any) -> bool:
         return False
     line = lines[mark.line]
     return "\t" in line[: mark.column + 1]
+
+
+def _reader_error(file: str, exc: yaml.reader.ReaderError, text: str) -> MissionError:
+    before = text[: exc.position]
+    line = before.count("\n") + 1
+    column = exc.position - (before.rfind("\n") + 1) + 1
+    return MissionError(Location(file, line, column), "a character YAML does not allow",
+                        f"character #x{exc.character:04x}" if isinstance(exc.character, int) else repr(exc.character),
+                        "printable text")
 
 
 class _Converter:
@@ -151,10 +160,15 @@ class _Converter:
 
 def parse_yaml(text: str, file: str) -> Any:
     """The single document in `text` as Located values (None for an empty document); raises MissionError."""
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)
+    except yaml.reader.ReaderError as exc:
+        raise _reader_error(file, exc, text) from None
     try:
         try:
             node = loader.get_single_node()
+        except yaml.reader.ReaderError as exc:
+            raise _reader_error(file, exc, text) from None
         except yaml.YAMLError as exc:
             raise _syntax_error(file, exc, text) from None
         except RecursionError:
