@@ -3,7 +3,7 @@
 Prints a table of medians (the machine is noisy) and ends with
 `cube: <N> solutions in <S> s; first in <M> ms`. "cold" rebuilds every table first (bitset board, symmetry
 permutations; the piece orientations stay cached), "warm" reuses them.
-Run: .venv/bin/python benchmarks/puzzle.py [--repeats 5] [--states 300] [--seed 0]
+Run: .venv/bin/python benchmarks/puzzle.py [--repeats 5] [--states 300] [--seed 0] [--expectimax]
 """
 
 from __future__ import annotations
@@ -62,6 +62,39 @@ def played_states(n: int, rng: random.Random) -> list[tuple[int, int]]:
     return states
 
 
+def revealed_one_at_a_time_value() -> tuple[float, int]:
+    """Exact expectimax: the best success rate when each next piece is drawn uniformly from the remaining
+    ones and must be placed by a buildable action; returns (value, states visited)."""
+    from world_model.puzzle import cube_oracle
+
+    by_piece = [
+        np.flatnonzero(cube_oracle.legal_actions(0, 127, buildable=False) & (ACTION_PIECE == i))
+        for i in range(7)
+    ]
+    memo: dict[int, float] = {}
+
+    def value(occ: int, rem: int) -> float:
+        if rem == 0:
+            return 1.0
+        key = occ | rem << 27
+        if key not in memo:
+            total = 0.0
+            if cube_oracle.completable(occ, rem):
+                legal = cube_oracle.legal_actions(occ, rem)
+                pieces = [i for i in range(7) if rem >> i & 1]
+                for piece in pieces:
+                    best = 0.0
+                    for action in by_piece[piece][legal[by_piece[piece]]]:
+                        best = max(best, value(*cube_oracle.after(occ, rem, int(action))))
+                        if best == 1.0:
+                            break
+                    total += best / len(pieces)
+            memo[key] = total
+        return memo[key]
+
+    return value(0, 127), len(memo)
+
+
 def per_item_ms(items, fn) -> list[float]:
     """Wall time of fn(item) in ms for each item."""
     out = []
@@ -80,6 +113,11 @@ def main() -> int:
         "--states", type=int, default=300, help="random partial states for the completion check"
     )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--expectimax",
+        action="store_true",
+        help="also compute the best success rate when pieces are revealed one at a time (several seconds)",
+    )
     args = parser.parse_args()
     rng = random.Random(args.seed)
     rows: list[tuple[str, float, str]] = []
@@ -136,6 +174,17 @@ def main() -> int:
     )
     best_times = per_item_ms(sample[:500], lambda ids: assembly.best_order_ids(cube, ids))
     rows.append(("best order by cost (exact over subsets), 500 solutions", statistics.median(best_times), ""))
+
+    if args.expectimax:
+        start = time.perf_counter()
+        rate, visited = revealed_one_at_a_time_value()
+        rows.append(
+            (
+                f"expectimax, pieces revealed one at a time: best success {rate:.2%} ({visited} states)",
+                (time.perf_counter() - start) * 1e3,
+                "",
+            )
+        )
 
     width = max(len(r[0]) for r in rows)
     print(f"{'measure':<{width}}  {'median ms':>10}  note")

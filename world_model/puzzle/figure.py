@@ -149,7 +149,7 @@ def parse_figure(text: str, source: str = "<text>") -> Figure:
     nodes = {k.value: v for k, v in root.value}
     name = str(data.get("name") or Path(source).stem)
     description = str(data.get("description") or "")
-    unknown = sorted(set(data) - {"name", "description", "cells", "layers"})
+    unknown = sorted(str(k) for k in data if k not in ("name", "description", "cells", "layers"))
     if unknown:
         line = next(k.start_mark.line + 1 for k, _ in root.value if k.value == unknown[0])
         raise FigureError(
