@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
 from skills.perception.piece_models import PieceModel
 from skills.perception.rigid import make_transform
 from skills.perception.table_plane import Plane

@@ -16,7 +16,8 @@ from scipy.spatial import cKDTree
 
 from world_model.cell_layout import DEFAULT_LAYOUT
 from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name
-from world_model.puzzle.rotations import ROTATIONS, normalize, orientation_rotations, orientations, rotate
+from world_model.puzzle.rotations import ROTATIONS, orientation_rotations, orientations, rotate
+from world_model.tracking import piece_symmetries
 
 _FACE_DIRECTIONS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 
@@ -83,11 +84,6 @@ def _surface_samples(cells, cube_size: float, spacing: float) -> tuple[np.ndarra
     return np.concatenate(points), np.concatenate(normals)
 
 
-def _symmetries(cells) -> tuple[np.ndarray, ...]:
-    reference = normalize(cells)
-    return tuple(r.astype(float) for r in ROTATIONS if normalize(rotate(cells, r)) == reference)
-
-
 def _footprints(cells, centroid_cells: np.ndarray, cube_size: float) -> tuple[OrientationFootprint, ...]:
     result = []
     for index, (oriented, rotation_index) in enumerate(
@@ -120,7 +116,7 @@ def piece_model(letter: str, cube_size: float = DEFAULT_LAYOUT.cube_size, spacin
     surface, normals = _surface_samples(cells, cube_size, spacing)
     surface = surface - centroid
     # A lattice symmetry maps the cell set onto itself, so it fixes the centroid: a pure rotation there.
-    symmetries = _symmetries(cells)
+    symmetries = piece_symmetries(piece.letter)
     return PieceModel(
         letter=piece.letter,
         cube_size=cube_size,

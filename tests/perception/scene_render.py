@@ -188,3 +188,57 @@ def random_layout(
         else:
             return placed
     raise RuntimeError(f"could not lay out {len(letters)} pieces apart in the area")
+
+
+def figure_frame(layout=DEFAULT_LAYOUT) -> np.ndarray:
+    """The assembly figure's frame: origin at cell (0, 0, 0)'s corner, axes along the base axes."""
+    ox, oy, oz = layout.assembly_origin
+    return make_transform(np.eye(3), [ox, oy, oz + layout.table_height])
+
+
+def placed_pose(letter: str, orientation: int, anchor, layout=DEFAULT_LAYOUT) -> np.ndarray:
+    """Pose of a piece placed in the figure in an orientation with its footprint corner at integer `anchor`."""
+    footprint = piece_model(letter, layout.cube_size).footprints[orientation]
+    shift = make_transform(np.eye(3), np.asarray(anchor, float) * layout.cube_size)
+    return figure_frame(layout) @ shift @ footprint.model_in_lattice
+
+
+def placed_cells(letter: str, orientation: int, anchor) -> set[tuple[int, int, int]]:
+    """The figure cells a placed piece occupies."""
+    from world_model.puzzle.rotations import orientations
+
+    cells = orientations(piece_model(letter).cells)[orientation]
+    return {(c[0] + anchor[0], c[1] + anchor[1], c[2] + anchor[2]) for c in cells}
+
+
+def random_partial_assembly(
+    rng: np.random.Generator, count: int, size=(3, 3, 3)
+) -> list[tuple[str, int, tuple[int, int, int]]]:
+    """Up to `count` pieces placed into the figure box without overlap, each cell resting on the floor or on a
+    filled cell (what lowering pieces straight down can build): (letter, orientation, anchor) triples."""
+    filled: set[tuple[int, int, int]] = set()
+    placements = []
+    letters = list(PIECE_LETTERS)
+    rng.shuffle(letters)
+    for letter in letters:
+        if len(placements) >= count:
+            break
+        model = piece_model(letter)
+        options = []
+        for orientation in range(len(model.footprints)):
+            for ax in range(size[0]):
+                for ay in range(size[1]):
+                    for az in range(size[2]):
+                        cells = placed_cells(letter, orientation, (ax, ay, az))
+                        if any(not all(0 <= c[i] < size[i] for i in range(3)) for c in cells) or cells & filled:
+                            continue
+                        union = filled | cells
+                        if all(c[2] == 0 or (c[0], c[1], c[2] - 1) in union for c in cells) and all(
+                            (c[0], c[1], z) in union for c in cells for z in range(c[2])
+                        ):
+                            options.append((orientation, (ax, ay, az), cells))
+        if options:
+            orientation, anchor, cells = options[int(rng.integers(len(options)))]
+            placements.append((letter, orientation, anchor))
+            filled |= cells
+    return placements

@@ -1,0 +1,170 @@
+"""Assembly verification from depth: which cells of the target figure are filled, and how far the piece just
+placed is from its planned pose.
+
+Occupancy is voted per cell by every ray of every view: the cell just behind an observed surface point is
+filled, the cells the ray crossed before it are empty. A cell no ray reached is 'hidden'; a hidden cell under
+a filled one is reported filled, because pieces go in by being lowered straight down: a cell that was empty
+when something was put above it could never be filled again (the planner never builds such states).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from skills.perception.cloud import view_points
+from skills.perception.piece_models import piece_model, symmetric_rotation_error
+from skills.perception.registration import ModelFit, RegistrationSettings, register_to_model
+from skills.perception.rigid import apply, invert
+from skills.perception.views import DepthView
+from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
+
+Cell = tuple[int, int, int]
+
+
+class CellState(Enum):
+    """What the views say about one cell of the figure."""
+
+    FILLED = "filled"
+    EMPTY = "empty"
+    FILLED_BELOW = "filled (under a filled cell, not seen)"
+    HIDDEN = "hidden"
+
+
+@dataclass(frozen=True)
+class OccupancySettings:
+    """Voting thresholds; depths (m) are along each ray."""
+
+    stride: int = 2
+    surface_inset: float = 0.3  # fraction of a cube behind the surface that counts as the filled cell
+    free_margin: float = 0.004  # stop the free-space march this far before the surface
+    step: float = 0.25  # march step as a fraction of the cube
+    min_filled_votes: int = 8
+    min_empty_votes: int = 8
+
+
+@dataclass(frozen=True)
+class PlacementCheck:
+    """The placed piece's registered pose against the plan: centroid error (m), rotation error modulo the
+    piece's symmetry (rad), and the registration fit behind it."""
+
+    letter: str
+    fit: ModelFit
+    position_error: float
+    rotation_error: float
+
+    def within(self, position_tolerance: float = 0.002, rotation_tolerance: float = np.radians(3.0)) -> bool:
+        """Whether the piece sits within tolerance of its planned pose and the fit is trustworthy."""
+        return (
+            self.fit.inlier_fraction > 0.7
+            and self.position_error <= position_tolerance
+            and self.rotation_error <= rotation_tolerance
+        )
+
+
+def _figure_frame(layout: CellLayout) -> np.ndarray:
+    frame = np.eye(4)
+    frame[:3, 3] = (layout.assembly_origin[0], layout.assembly_origin[1], layout.assembly_origin[2] + layout.table_height)
+    return frame
+
+
+def cell_occupancy(
+    views: Sequence[DepthView], cells: Iterable[Cell], layout: CellLayout = DEFAULT_LAYOUT,
+    settings: OccupancySettings | None = None,
+) -> dict[Cell, CellState]:
+    """Classify each figure cell (integer cells of the assembly, origin at layout.assembly_origin)."""
+    settings = settings or OccupancySettings()
+    cells = [tuple(int(v) for v in c) for c in cells]
+    s = layout.cube_size
+    extent = np.max(np.asarray(cells), axis=0) + 1
+    filled_votes = np.zeros(tuple(extent), dtype=np.int64)
+    empty_votes = np.zeros(tuple(extent), dtype=float)
+    to_figure = invert(_figure_frame(layout))
+    box_high = extent * s
+    for view in views:
+        points, _, camera = view_points(view, settings.stride)
+        local = apply(to_figure, points)
+        origin = apply(to_figure, camera[None])[0]
+        direction = local - origin
+        depth = np.linalg.norm(direction, axis=1)
+        direction /= depth[:, None]
+        near, far = _box_intersection(origin, direction, np.zeros(3), box_high)
+        crosses = far > np.maximum(near, 0.0)
+        _vote_surfaces(local[crosses], direction[crosses], s, settings, filled_votes)
+        _vote_free_space(origin, direction[crosses], np.maximum(near[crosses], 0.0),
+                         np.minimum(far[crosses], depth[crosses] - settings.free_margin), s, settings, empty_votes)
+    states: dict[Cell, CellState] = {}
+    for cell in cells:
+        filled, empty = filled_votes[cell], empty_votes[cell]
+        if filled >= settings.min_filled_votes and filled >= empty:
+            states[cell] = CellState.FILLED
+        elif empty >= settings.min_empty_votes:
+            states[cell] = CellState.EMPTY
+        else:
+            states[cell] = CellState.HIDDEN
+    for cell in cells:
+        if states[cell] is CellState.HIDDEN:
+            above = [c for c in cells if c[0] == cell[0] and c[1] == cell[1] and c[2] > cell[2]]
+            if any(states[c] is CellState.FILLED for c in above):
+                states[cell] = CellState.FILLED_BELOW
+    return states
+
+
+def _box_intersection(origin: np.ndarray, direction: np.ndarray, low: np.ndarray, high: np.ndarray):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse = 1.0 / direction
+        t1 = (low - origin) * inverse
+        t2 = (high - origin) * inverse
+    near = np.nanmax(np.minimum(t1, t2), axis=1)
+    far = np.nanmin(np.maximum(t1, t2), axis=1)
+    return near, far
+
+
+def _vote_surfaces(points, direction, s, settings: OccupancySettings, votes: np.ndarray) -> None:
+    inside = points + direction * settings.surface_inset * s
+    index = np.floor(inside / s).astype(int)
+    ok = np.all((index >= 0) & (index < votes.shape), axis=1)
+    np.add.at(votes, tuple(index[ok].T), 1)
+
+
+def _vote_free_space(origin, direction, start, stop, s, settings: OccupancySettings, votes: np.ndarray) -> None:
+    step = settings.step * s
+    steps = int(np.ceil(np.max(stop - start, initial=0.0) / step)) + 1
+    for k in range(steps):
+        t = start + k * step
+        active = t < stop
+        if not active.any():
+            break
+        sample = origin + direction[active] * t[active, None]
+        index = np.floor(sample / s).astype(int)
+        ok = np.all((index >= 0) & (index < votes.shape), axis=1)
+        index = index[ok]
+        # About one vote per ray and cell: a step of a quarter cube samples a crossed cell ~4 times.
+        np.add.at(votes, tuple(index.T), settings.step)
+
+
+def check_placement(
+    views: Sequence[DepthView], letter: str, planned_pose: np.ndarray, layout: CellLayout = DEFAULT_LAYOUT,
+    registration: RegistrationSettings | None = None, crop_margin: float = 0.004, max_points: int = 1500,
+    seed: int = 0,
+) -> PlacementCheck:
+    """Register the placed piece's model, starting from its planned pose, to the points inside its planned
+    cubes (grown by `crop_margin`), and compare the result with the plan."""
+    model = piece_model(letter, layout.cube_size)
+    points = np.concatenate([view_points(v, 1)[0] for v in views])
+    local = apply(invert(planned_pose), points)
+    half = layout.cube_size / 2 + crop_margin
+    centres = model.cell_centers()
+    inside = np.zeros(len(local), dtype=bool)
+    for centre in centres:
+        inside |= np.all(np.abs(local - centre) <= half, axis=1)
+    selected = points[inside]
+    if len(selected) > max_points:
+        selected = selected[np.random.default_rng(seed).choice(len(selected), max_points, replace=False)]
+    fit = register_to_model(selected, model, planned_pose, registration)
+    position_error = float(np.linalg.norm(fit.pose[:3, 3] - planned_pose[:3, 3]))
+    rotation_error = symmetric_rotation_error(model, planned_pose[:3, :3], fit.pose[:3, :3])
+    return PlacementCheck(model.letter, fit, position_error, rotation_error)
