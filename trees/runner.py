@@ -88,6 +88,8 @@ def run(
         rate_hz = rate_hz if rate_hz is not None else 10.0
     if not rate_hz > 0:
         raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+    if max_ticks is not None and max_ticks < 1:
+        raise ValueError(f"max_ticks must be >= 1, got {max_ticks}")
     period = 1.0 / rate_hz
     tree.clock = clock
     advance = getattr(clock, "advance", None)
@@ -103,15 +105,15 @@ def run(
     status = tree.status
     try:
         while True:
-            if max_ticks is not None and ticks >= max_ticks:
-                stopped_by = "max_ticks"
-                break
             if timeout_s is not None and clock.now() - start_time >= timeout_s - 1e-9:
                 stopped_by = "timeout"
                 break
             status = tree.tick()
             ticks += 1
             if status.is_done:
+                break
+            if max_ticks is not None and ticks >= max_ticks:
+                stopped_by = "max_ticks"
                 break
             for hook in before_tick:
                 hook(period)
