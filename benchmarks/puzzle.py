@@ -16,19 +16,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from world_model.puzzle import assembly, board, solver, symmetry
+from world_model.puzzle import assembly, board, solver
 from world_model.puzzle.action_space import ACTION_PIECE, CUBE_CELLS
 from world_model.puzzle.completion import Completer
 
 TARGETS_MS = {"first": 5.0, "all": 1000.0, "completion": 2.0, "order": 1.0}
-
-
-def clear_caches() -> None:
-    """Forget every table built from the figure so the next call pays for all of it."""
-    board.board_for.cache_clear()
-    solver._TABLES.clear()
-    symmetry._figure_symmetries.cache_clear()
-    symmetry.placement_permutation.cache_clear()
 
 
 def median_ms(fn: Callable[[], object], repeats: int, cold: bool) -> tuple[float, object]:
@@ -36,7 +28,7 @@ def median_ms(fn: Callable[[], object], repeats: int, cold: bool) -> tuple[float
     times, result = [], None
     for _ in range(repeats):
         if cold:
-            clear_caches()
+            solver.clear_caches()
         start = time.perf_counter()
         result = fn()
         times.append((time.perf_counter() - start) * 1e3)

@@ -80,11 +80,12 @@ def cover_ids(
     return _search(board, occupied, used_pieces, (), _cached_tables(board, None), limit)
 
 
-_TABLES: dict[tuple[int, int | None], list[list[tuple[int, int, int]]]] = {}
+# Keyed by the board itself (identity-hashed), which also keeps it alive.
+_TABLES: dict[tuple[Board, int | None], list[list[tuple[int, int, int]]]] = {}
 
 
 def _cached_tables(board: Board, skip_piece: int | None) -> list[list[tuple[int, int, int]]]:
-    key = (id(board), skip_piece)
+    key = (board, skip_piece)
     if key not in _TABLES:
         _TABLES[key] = _tables(board, skip_piece)
     return _TABLES[key]
@@ -241,3 +242,13 @@ def completable(occupancy_bits: int, remaining_pieces_mask: int, buildable: bool
     from world_model.puzzle.cube_oracle import completable as cube_completable
 
     return cube_completable(occupancy_bits, remaining_pieces_mask, buildable)
+
+
+def clear_caches() -> None:
+    """Forget every table built from a figure (boards, search tables, symmetries), e.g. to time cold runs."""
+    from world_model.puzzle import board, symmetry
+
+    board.board_for.cache_clear()
+    _TABLES.clear()
+    symmetry._figure_symmetries.cache_clear()
+    symmetry.placement_permutation.cache_clear()
