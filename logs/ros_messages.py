@@ -112,8 +112,10 @@ def raw_image(ns: int, frame_id: str, pixels: np.ndarray) -> Msg:
 
 def depth_to_mm(depth_m: np.ndarray) -> np.ndarray:
     """Depth in metres (float, NaN/inf/<=0 invalid) to the ROS 16UC1 convention: millimetres, 0 = invalid."""
-    d = np.nan_to_num(np.asarray(depth_m, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
-    return np.clip(np.rint(d * 1000.0), 0, 65535).astype(np.uint16)
+    mm = np.asarray(depth_m, dtype=np.float32) * np.float32(1000.0)
+    mm[~np.isfinite(mm)] = 0.0
+    np.clip(mm, 0.0, 65535.0, out=mm)
+    return np.rint(mm, out=mm).astype(np.uint16)
 
 
 def compressed_image(ns: int, frame_id: str, rgb: np.ndarray, fmt: str, jpeg_quality: int) -> Msg:

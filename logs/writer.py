@@ -37,6 +37,9 @@ from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 from world_model.failures import Failure, FaultEvent
 
 LOG_FORMAT_VERSION = "1"
+# Messages this large (camera frames, maps) get a chunk of their own, so a query for small channels (status,
+# world, failures) never decompresses an image: readers skip chunks by their message index.
+BIG_MESSAGE_BYTES = 32 * 1024
 RUN_METADATA = "soma_run"
 OUTCOME_METADATA = "soma_outcome"
 
@@ -362,10 +365,16 @@ class RunLogger:
             channel_id = self._channel(topic)
             data = self._encoders[ros2_type_name(topic.type)](msg)
             log_ns = self._ns(time_s) if ns is None else ns
+            big = len(data) >= BIG_MESSAGE_BYTES
+            if big and self._dirty:
+                self._flush_locked(time.monotonic())
             self._mcap.add_message(channel_id, log_time=log_ns, data=data, publish_time=log_ns)
             self._last_time = max(self._last_time, time_s)
             self._dirty = True
             now = time.monotonic()
+            if big:
+                self._flush_locked(now)
+                return
             period = self.config.flush_period
             if now - self._last_flush_wall >= period or self._last_time - self._last_flush_time >= period:
                 self._flush_locked(now)
