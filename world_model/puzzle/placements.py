@@ -48,7 +48,9 @@ def placements(letter: str, figure_cells: Iterable[Cell]) -> tuple[Placement, ..
         # Anchors that put some cell of the shape on some figure cell; the rest must then fit too.
         anchors = {(fx - sx, fy - sy, fz - sz) for fx, fy, fz in figure for sx, sy, sz in shape[:1]}
         for anchor in sorted(anchors, key=zyx_key):
-            cells = translate(shape, anchor)
+            ax, ay, az = anchor
+            # A translation keeps the (sorted) shape sorted.
+            cells = tuple((x + ax, y + ay, z + az) for x, y, z in shape)
             if all(c in figure for c in cells):
                 found.append(Placement(piece.letter, orientation_index, anchor, cells, len(found)))
     return tuple(found)
