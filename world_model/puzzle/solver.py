@@ -5,8 +5,8 @@ tries the placements whose lowest cell is the lowest empty cell (any other cover
 to reach below it, where everything is full). That is Knuth's Algorithm X with the "first uncovered
 column" rule; the bit tricks replace dancing links.
 Enumeration fixes the P piece at one placement per orbit of the figure's symmetry group and expands the
-solutions found by the group (each P orbit contributes |orbit| copies), which cuts the search by the
-group's size.
+solutions found by the group (each P orbit contributes |orbit| copies); on the cube (4 orbits of P's 64
+placements) that is about a tenth of the plain search.
 """
 
 from __future__ import annotations
