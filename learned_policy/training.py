@@ -1,0 +1,197 @@
+"""The training loop (one function, CleanRL style): masked double DQN with prioritized replay, curriculum,
+optional exact-planner demonstrations, periodic greedy validation, checkpoints and a metrics file.
+
+Model selection: every `validate_every_s` seconds the greedy policy plays `validate_episodes` episodes
+at the final level on validation seeds (disjoint from the evaluation seeds of `soma eval`); the best
+one is kept as `best.pt`, the last as `last.pt`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from learned_policy.action_tables import action_tables
+from learned_policy.agent import DQNConfig, MaskedDQN
+from learned_policy.checkpoint import save_checkpoint
+from learned_policy.curriculum import Curriculum
+from learned_policy.demonstrations import demonstration_transitions
+from learned_policy.env import SomaAssemblyEnv
+from learned_policy.evaluation import evaluate
+from learned_policy.masks import MaskConfig
+from learned_policy.networks import NumpyPolicy
+from learned_policy.observation import encode_observation
+from learned_policy.policy import PlacementPolicy
+from learned_policy.replay import PrioritizedReplay
+from learned_policy.reward import RewardConfig
+
+VALIDATION_SEED = 10_000_000
+REPLAY_COLUMNS = {
+    "occ": np.int64, "rem": np.int64, "cur": np.int64, "action": np.int64, "reward": np.float32,
+    "next_occ": np.int64, "next_rem": np.int64, "next_cur": np.int64, "done": bool, "demo": bool,
+}
+
+
+@dataclass
+class TrainSettings:
+    """What to train and for how long."""
+
+    order: str = "agent"
+    seed: int = 0
+    minutes: float = 30.0
+    max_episodes: int = 10_000_000
+    out_dir: Path = Path("runs/dqn")
+    config: DQNConfig = field(default_factory=DQNConfig)
+    mask: MaskConfig = field(default_factory=MaskConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    validate_every_s: float = 120.0
+    validate_episodes: int = 300
+    command: str = ""
+
+
+@dataclass
+class TrainResult:
+    """Summary of a run."""
+
+    episodes: int
+    env_steps: int
+    updates: int
+    wall_s: float
+    final_level: int
+    best_validation: float
+    best_path: Path
+    last_path: Path
+    metrics_path: Path
+
+
+def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
+    """Train from scratch; writes best.pt, last.pt, metrics.csv and summary.json into `out_dir`."""
+    torch.set_num_threads(1)
+    cfg, out = settings.config, Path(settings.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(settings.seed)
+    agent = MaskedDQN(cfg, settings.mask, seed=settings.seed)
+    replay = PrioritizedReplay(cfg.buffer_size, REPLAY_COLUMNS, alpha=cfg.per_alpha, seed=settings.seed)
+    if cfg.demo_episodes > 0:
+        demos = demonstration_transitions(settings.order, cfg.demo_episodes, rng, settings.mask, settings.reward)
+        replay.add(as_demo=True, **demos)
+    curriculum = Curriculum(level=1 if cfg.curriculum else 3, threshold=cfg.promote_threshold,
+                            window=cfg.promote_window)
+    env = SomaAssemblyEnv(order=settings.order, level=curriculum.level, mask=settings.mask,
+                          reward=settings.reward)
+    bits, pieces = action_tables().bits, action_tables().piece
+    start = time.monotonic()
+    deadline = start + 60.0 * settings.minutes
+    next_validation = start + settings.validate_every_s
+    best_validation, steps, update_credit = -1.0, 0, 0.0
+    rows: list[dict] = []
+    window: list[bool] = []
+    best_path, last_path, metrics_path = out / "best.pt", out / "last.pt", out / "metrics.csv"
+    meta = {"seed": settings.seed, "order": settings.order, "command": settings.command}
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=int(60 * settings.minutes), unit="s", desc=f"train {settings.order}")
+    episode = 0
+    while episode < settings.max_episodes and time.monotonic() < deadline:
+        frac = min(1.0, episode / max(1, cfg.epsilon_decay_episodes))
+        epsilon = cfg.epsilon_start + frac * (cfg.epsilon_end - cfg.epsilon_start)
+        beta = cfg.per_beta_start + frac * (cfg.per_beta_end - cfg.per_beta_start)
+        level = curriculum.level
+        if level == curriculum.final_level and level > 1 and rng.random() < cfg.final_mix:
+            level = int(rng.integers(1, level))
+        _obs, info = env.reset(seed=int(rng.integers(2**31)), options={"level": level})
+        done, total, length, losses = not info["action_mask"].any(), 0.0, 0, []
+        while not done:
+            occ, rem, cur = env.occupancy, env.remaining, env.current
+            action = agent.act(encode_observation(occ, rem, cur), info["action_mask"], epsilon, rng)
+            _obs, reward, done, _trunc, info = env.step(action)
+            valid = not info["invalid"]
+            replay.add(occ=[occ], rem=[rem], cur=[cur], action=[action], reward=[reward],
+                       next_occ=[occ | int(bits[action]) if valid else occ],
+                       next_rem=[rem & ~(1 << int(pieces[action])) if valid else rem],
+                       next_cur=[env.current], done=[done], demo=[False])
+            total += reward
+            length += 1
+            steps += 1
+            if episode >= cfg.warmup_episodes and len(replay) >= cfg.batch_size:
+                update_credit += cfg.updates_per_step
+                while update_credit >= 1.0:
+                    idx, batch, weights = replay.sample(cfg.batch_size, beta)
+                    loss, td = agent.update(batch, weights)
+                    replay.update_priorities(idx, td)
+                    losses.append(loss)
+                    update_credit -= 1.0
+        success = bool(info["success"])
+        if level == curriculum.level:
+            curriculum.record(success)
+        episode += 1
+        if cfg.target_update_episodes > 0 and episode % cfg.target_update_episodes == 0:
+            agent.sync_target()
+        window = (window + [success])[-200:]
+        rows.append({"episode": episode, "level": level, "reward": total, "length": length,
+                     "success": int(success), "dead_end": int(info["dead_end"]), "epsilon": epsilon,
+                     "loss": float(np.mean(losses)) if losses else float("nan"),
+                     "env_steps": steps, "wall_s": time.monotonic() - start})
+        now = time.monotonic()
+        if now >= next_validation or now >= deadline or episode >= settings.max_episodes:
+            rate = _validate(agent, settings)
+            meta_now = {**meta, "episodes": episode, "env_steps": steps, "updates": agent.updates,
+                        "wall_s": now - start, "validation_success": rate, "level": curriculum.level}
+            save_checkpoint(last_path, agent.online, cfg, settings.mask, settings.order, meta_now)
+            if curriculum.level == 3 and rate >= best_validation:
+                best_validation = rate
+                save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order, meta_now)
+            rows[-1]["validation_success"] = rate
+            next_validation = time.monotonic() + settings.validate_every_s
+        if bar is not None and episode % 50 == 0:
+            bar.n = min(bar.total, int(time.monotonic() - start))
+            bar.set_postfix(ep=episode, level=curriculum.level, success=f"{np.mean(window):.2f}",
+                            loss=f"{rows[-1]['loss']:.3f}", eps=f"{epsilon:.2f}", refresh=True)
+    if bar is not None:
+        bar.close()
+    wall = time.monotonic() - start
+    if not best_path.exists():
+        save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order,
+                        {**meta, "episodes": episode, "env_steps": steps, "wall_s": wall, "level": curriculum.level})
+    _write_metrics(metrics_path, rows)
+    result = TrainResult(episode, steps, agent.updates, wall, curriculum.level, best_validation, best_path,
+                         last_path, metrics_path)
+    (out / "summary.json").write_text(json.dumps(
+        {"episodes": episode, "env_steps": steps, "updates": agent.updates, "wall_s": wall,
+         "final_level": curriculum.level, "best_validation": best_validation, "seed": settings.seed,
+         "order": settings.order, "config": cfg.to_dict(), "command": settings.command}, indent=2))
+    return result
+
+
+def _validate(agent: MaskedDQN, settings: TrainSettings) -> float:
+    policy = PlacementPolicy(NumpyPolicy(agent.online), settings.mask, settings.order, {})
+
+    def decide(occ: int, rem: int, cur: int, legal: np.ndarray) -> int:
+        return policy.decide(occ, rem, cur, legal)
+
+    if settings.order == "random":
+        return evaluate(decide, "random", 3, settings.validate_episodes, VALIDATION_SEED, settings.mask).success_rate
+    # Agent mode: L3 always starts empty, so one greedy episode is all of L3; L1 and L2 vary.
+    half = max(1, settings.validate_episodes // 2)
+    rates = [evaluate(decide, "agent", level, n, VALIDATION_SEED, settings.mask).success_rate
+             for level, n in ((1, half), (2, half), (3, 1))]
+    return min(rates)
+
+
+def _write_metrics(path: Path, rows: list[dict]) -> None:
+    fields = ["episode", "level", "reward", "length", "success", "dead_end", "epsilon", "loss", "env_steps",
+              "wall_s", "validation_success"]
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: row.get(k, "") for k in fields})

@@ -1,0 +1,172 @@
+"""`soma train`, `soma eval`, `soma ablation` and `soma limit`: the learned placement policy's commands.
+
+Heavy imports (torch, the env) stay inside the handlers so `soma --help` answers at once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the policy commands to the `soma` parser."""
+    train = subparsers.add_parser(
+        "train", help="train the masked DQN placement policy from scratch",
+        description="Train the legal-action masked double DQN on the assembly environment. Writes best.pt, "
+                    "last.pt, metrics.csv, summary.json and training_*.png into --out.")
+    train.add_argument("--order", choices=("agent", "random"), default="agent",
+                       help="agent: the policy also picks the next piece; random: pieces arrive in random order")
+    train.add_argument("--seed", type=int, default=0, help="seed of the whole run (default 0)")
+    train.add_argument("--minutes", type=float, default=30.0, help="wall-clock budget in minutes (default 30)")
+    train.add_argument("--episodes", type=int, default=10_000_000, help="stop after this many episodes")
+    train.add_argument("--preset", choices=("fast", "paper"), default="fast",
+                       help="hyperparameter preset: ours (fast) or the paper's table (paper)")
+    train.add_argument("--head", choices=("flat", "split", "cells"), help="Q head (default: the preset's)")
+    train.add_argument("--dueling", choices=("on", "off"), help="dueling value stream (default: the preset's)")
+    train.add_argument("--demos", type=int, default=None, help="exact-planner demonstration episodes (DQfD)")
+    train.add_argument("--no-curriculum", action="store_true", help="train on level 3 only")
+    train.add_argument("--no-mask", action="store_true",
+                       help="ablation: ignore the legal mask; illegal actions end the episode with a penalty")
+    train.add_argument("--epsilon-episodes", type=int, default=None, help="episodes of epsilon decay")
+    train.add_argument("--final-mix", type=float, default=None,
+                       help="at level 3, chance an episode starts at a lower level (default: the preset's)")
+    train.add_argument("--validate-every", type=float, default=120.0, help="seconds between greedy validations")
+    train.add_argument("--out", type=Path, default=None, help="output folder (default runs/dqn_<order>_s<seed>)")
+    train.add_argument("--ship", action="store_true",
+                       help="copy best.pt to learned_policy/checkpoints/dqn_<order>.pt when done")
+    train.set_defaults(func=_train)
+
+    ev = subparsers.add_parser(
+        "eval", help="greedy evaluation of a policy with a Wilson 95%% interval",
+        description="Play fresh episodes greedily and report success (Wilson 95%% CI), mean legal-mask size per "
+                    "step and dead ends. Last line: 'level <L> greedy success: <x>%% (Wilson 95%% CI <lo>-<hi>)'.")
+    ev.add_argument("--policy", type=Path, default=None,
+                    help="checkpoint (default: the shipped one for --order); 'random' for the random legal policy")
+    ev.add_argument("--level", type=int, choices=(1, 2, 3), default=3, help="curriculum level (default 3)")
+    ev.add_argument("--episodes", type=int, default=1000, help="number of episodes (default 1000)")
+    ev.add_argument("--order", choices=("agent", "random"), default="agent", help="order mode (default agent)")
+    ev.add_argument("--seed", type=int, default=1, help="first episode seed (default 1)")
+    ev.set_defaults(func=_eval)
+
+    ab = subparsers.add_parser(
+        "ablation", help="regenerate the paper's ablation with our numbers",
+        description="Train each arm (no mask, + mask, + curriculum, flat vs split vs cells head, with/without "
+                    "demonstrations) for the same budget and evaluate greedily; prints a table.")
+    ab.add_argument("--order", choices=("agent", "random"), default="random")
+    ab.add_argument("--minutes", type=float, default=5.0, help="training minutes per arm and seed")
+    ab.add_argument("--seeds", type=int, default=1, help="seeds per arm (mean and worst are reported)")
+    ab.add_argument("--episodes", type=int, default=1000, help="evaluation episodes per run")
+    ab.add_argument("--arms", default="", help="comma-separated subset of arm names (default: all)")
+    ab.add_argument("--out", type=Path, default=Path("runs/ablation"))
+    ab.set_defaults(func=_ablation)
+
+    lim = subparsers.add_parser(
+        "limit", help="exact optimum of the random-order mode (expectimax, cached)",
+        description="Compute the best possible success rate when pieces arrive in random order, by exact "
+                    "expectimax over (occupancy, remaining pieces) under the default mask.")
+    lim.add_argument("--cache", type=Path, default=None, help="cache file (default: learned_policy/cache/)")
+    lim.set_defaults(func=_limit)
+
+
+def _fail(message: str) -> int:
+    print(f"soma: {message}", file=sys.stderr)
+    return 2
+
+
+def _train(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from learned_policy.agent import PRESETS
+    from learned_policy.plots import plot_training
+    from learned_policy.training import TrainSettings, train
+
+    if args.minutes <= 0:
+        return _fail(f"--minutes must be > 0, got {args.minutes}")
+    cfg = PRESETS[args.preset]
+    changes: dict = {}
+    if args.head:
+        changes["head"] = args.head
+    if args.dueling:
+        changes["dueling"] = args.dueling == "on"
+    if args.demos is not None:
+        if args.demos < 0:
+            return _fail(f"--demos must be >= 0, got {args.demos}")
+        changes["demo_episodes"] = args.demos
+    if args.no_curriculum:
+        changes["curriculum"] = False
+    if args.no_mask:
+        changes["use_mask"] = False
+    if args.epsilon_episodes is not None:
+        changes["epsilon_decay_episodes"] = args.epsilon_episodes
+    if args.final_mix is not None:
+        changes["final_mix"] = args.final_mix
+    cfg = replace(cfg, **changes)
+    out = args.out or Path(f"runs/dqn_{args.order}_s{args.seed}")
+    command = "soma " + " ".join(sys.argv[1:]) if sys.argv and sys.argv[0].endswith("soma") else ""
+    settings = TrainSettings(order=args.order, seed=args.seed, minutes=args.minutes, max_episodes=args.episodes,
+                             out_dir=out, config=cfg, validate_every_s=args.validate_every, command=command)
+    result = train(settings)
+    plot_training(result.metrics_path, out)
+    print(f"episodes {result.episodes}, env steps {result.env_steps}, updates {result.updates}, "
+          f"wall {result.wall_s / 60:.1f} min, final level {result.final_level}, "
+          f"best validation {100 * result.best_validation:.1f}%")
+    print(f"checkpoints: {result.best_path} {result.last_path}; metrics: {result.metrics_path}")
+    if args.ship:
+        import shutil
+
+        from learned_policy.checkpoint import shipped_checkpoint
+
+        target = shipped_checkpoint(args.order)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(result.best_path, target)
+        print(f"shipped {target}")
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from learned_policy.checkpoint import CheckpointError
+    from learned_policy.evaluation import evaluate, random_legal_decider
+    from learned_policy.policy import PlacementPolicy
+
+    if args.episodes <= 0:
+        return _fail(f"--episodes must be > 0, got {args.episodes}")
+    if args.policy is not None and str(args.policy) == "random":
+        decide, label = random_legal_decider(args.seed), "random legal policy"
+    else:
+        try:
+            policy = PlacementPolicy.load(args.policy, order=args.order)
+        except CheckpointError as exc:
+            return _fail(str(exc))
+        if policy.order != args.order:
+            print(f"note: checkpoint was trained with order={policy.order}, evaluating with order={args.order}")
+        decide, label = policy.decide, str(args.policy or f"shipped checkpoint ({args.order})")
+    result = evaluate(decide, args.order, args.level, args.episodes, args.seed, progress=True)
+    print(f"policy: {label}; order {args.order}; level {args.level}; {args.episodes} episodes from seed {args.seed}")
+    print(f"mean legal-mask size per step: {result.mean_mask_size:.1f} "
+          f"(by step: {', '.join(f'{s:.1f}' for s in result.mask_size_by_step)})")
+    left = ", ".join(f"{k} pieces left: {v}" for k, v in result.dead_end_pieces_left.items()) or "none"
+    print(f"dead ends: {result.dead_ends} ({left}); invalid actions: {result.invalid}; "
+          f"mean reward {result.mean_reward:.1f}")
+    print(result.summary_line())
+    return 0
+
+
+def _ablation(args: argparse.Namespace) -> int:
+    from learned_policy.ablation import ARMS, run_ablation
+
+    arms = [a for a in args.arms.split(",") if a] or list(ARMS)
+    unknown = [a for a in arms if a not in ARMS]
+    if unknown:
+        return _fail(f"unknown ablation arm(s) {', '.join(unknown)}; expected some of {', '.join(ARMS)}")
+    run_ablation(args.order, arms, args.minutes, args.seeds, args.episodes, args.out)
+    return 0
+
+
+def _limit(args: argparse.Namespace) -> int:
+    from learned_policy.expectimax import random_order_limit
+
+    value, states = random_order_limit(cache=args.cache, progress=True)
+    print(f"random-order optimum: {100 * value:.2f}% of episodes ({states} states)")
+    return 0
