@@ -28,7 +28,7 @@ from logs.records import (
     TreeNodeInfo,
     WorldSnapshot,
 )
-from logs.writer import OUTCOME_METADATA, RUN_METADATA
+from logs.topics import OUTCOME_METADATA, RUN_METADATA
 from world_model.failures import Failure, FailureCategory, FaultEvent
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"

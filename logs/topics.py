@@ -1,8 +1,12 @@
-"""The channels of a run log: topic name, message type, and whether the topic is latched."""
+"""The layout of a run log: its channels (topic, message type, latched or not) and its metadata records."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+LOG_FORMAT_VERSION = "1"
+RUN_METADATA = "soma_run"  # written at the start: mission, start_ns, clock_start, format_version, tool
+OUTCOME_METADATA = "soma_outcome"  # written at the end: outcome, detail, duration, end_ns
 
 
 @dataclass(frozen=True, slots=True)

@@ -32,20 +32,26 @@ from logs import ros_messages as rm
 from logs import topics as tp
 from logs.records import GraspPlanRecord, PlacementDecision, Transform, TreeNodeInfo, WorldSnapshot
 from logs.schemas import ros2_type_name, schema_text
+from logs.topics import LOG_FORMAT_VERSION, OUTCOME_METADATA, RUN_METADATA
 from trees.engine.events import StatusChange, TickEvent
 from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 from world_model.failures import Failure, FaultEvent
 
-LOG_FORMAT_VERSION = "1"
 # Messages this large (camera frames, maps) get a chunk of their own, so a query for small channels (status,
 # world, failures) never decompresses an image: readers skip chunks by their message index.
 BIG_MESSAGE_BYTES = 32 * 1024
-RUN_METADATA = "soma_run"
-OUTCOME_METADATA = "soma_outcome"
 
 # rcl_interfaces/Log levels by name; Python's logging levels use the same numbers.
 LEVELS: dict[str, int] = {"DEBUG": 10, "INFO": 20, "WARN": 30, "WARNING": 30, "ERROR": 40, "FATAL": 50,
                           "CRITICAL": 50}
+
+
+class LogConfigError(ValueError):
+    """A bad `log:` setting; `key` names it so the mission loader can point at its line."""
+
+    def __init__(self, message: str, key: str):
+        super().__init__(message)
+        self.key = key
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,23 +72,35 @@ class LogConfig:
 
     def __post_init__(self) -> None:
         if self.image_format not in ("jpeg", "png", "raw"):
-            raise ValueError(f"log.image_format is {self.image_format!r}; expected jpeg, png or raw")
+            raise LogConfigError(f"log.image_format is {self.image_format!r}; expected jpeg, png or raw",
+                                 "image_format")
         if self.compression not in ("zstd", "lz4", "none"):
-            raise ValueError(f"log.compression is {self.compression!r}; expected zstd, lz4 or none")
+            raise LogConfigError(f"log.compression is {self.compression!r}; expected zstd, lz4 or none",
+                                 "compression")
         for name in ("joint_states_hz", "tf_hz", "camera_hz", "map_hz", "flush_period"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or value < 0:
-                raise ValueError(f"log.{name} is {value!r}; expected a number >= 0")
-        if not 1 <= self.jpeg_quality <= 100:
-            raise ValueError(f"log.jpeg_quality is {self.jpeg_quality!r}; expected 1..100")
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not value >= 0:
+                raise LogConfigError(f"log.{name} is {value!r}; expected a number >= 0", name)
+        if not isinstance(self.jpeg_quality, int) or not 1 <= self.jpeg_quality <= 100:
+            raise LogConfigError(f"log.jpeg_quality is {self.jpeg_quality!r}; expected an integer 1..100",
+                                 "jpeg_quality")
+        if not isinstance(self.chunk_size, int) or isinstance(self.chunk_size, bool) or self.chunk_size < 1024:
+            raise LogConfigError(f"log.chunk_size is {self.chunk_size!r}; expected an integer >= 1024 (bytes)",
+                                 "chunk_size")
+        if not isinstance(self.log_ticks, bool):
+            raise LogConfigError(f"log.log_ticks is {self.log_ticks!r}; expected true or false", "log_ticks")
+        if not isinstance(self.base_frame, str) or not self.base_frame:
+            raise LogConfigError(f"log.base_frame is {self.base_frame!r}; expected a frame name", "base_frame")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> LogConfig:
-        """Build from a mission's `log:` section; unknown keys raise ValueError naming the known ones."""
+        """Build from a mission's `log:` section (a `path` key is the runner's and ignored here); an unknown
+        key raises LogConfigError naming the known ones."""
         known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known - {"path"})
-        if unknown:
-            raise ValueError(f"unknown log setting {unknown[0]!r}; expected one of: {', '.join(sorted(known))}")
+        for key in values:
+            if key not in known and key != "path":
+                raise LogConfigError(f"unknown log setting {key!r}; expected one of: path, "
+                                     f"{', '.join(sorted(known))}", str(key))
         return cls(**{k: v for k, v in values.items() if k in known})
 
 

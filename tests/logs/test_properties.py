@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from logs.inspection import tree_at_text
 from logs.reader import open_log
-from logs.writer import LogConfig, open_run_log
+from logs.writer import LogConfig, LogConfigError, open_run_log
 from trees.engine import BehaviorTree, Fallback, Scripted, Sequence
 from trees.engine.events import StatusChange
 from trees.engine.status import Status
@@ -72,8 +72,11 @@ def test_joint_state_throttle_keeps_the_rate(gaps: list[float], rate: float) -> 
 
 
 def test_config_errors_name_the_setting() -> None:
-    with pytest.raises(ValueError, match="unknown log setting 'camera_rate'"):
+    with pytest.raises(LogConfigError, match="unknown log setting 'camera_rate'") as exc:
         LogConfig.from_mapping({"camera_rate": 2})
+    assert exc.value.key == "camera_rate"
+    with pytest.raises(LogConfigError, match="log.log_ticks is 'yes'"):
+        LogConfig.from_mapping({"log_ticks": "yes"})
     with pytest.raises(ValueError, match="log.image_format is 'gif'"):
         LogConfig(image_format="gif")
     with pytest.raises(ValueError, match="log.camera_hz is -1"):
