@@ -61,6 +61,10 @@ tree:
       - WhileDoElse:
           children: [AlwaysSuccess, {Repeat: {num_cycles: 2, child: AlwaysSuccess}}, AlwaysFailure]
       - IfThenElse: {children: [AlwaysFailure, AlwaysSuccess, {RunOnce: {child: AlwaysSuccess}}]}
+      - Timeout:
+          seconds: 0.2
+          child: {Scripted: {statuses: [RUNNING, SUCCESS], after: repeat, writes: {out: 2}, remap: {out: x}}}
+      - Switch: {cases: [a, 1], remap: {variable: "@mode"}, children: [AlwaysSuccess, AlwaysFailure, AlwaysSuccess]}
       - Parallel:
           success_count: -2
           failure_count: 2
@@ -147,7 +151,7 @@ def structure_mutations(draw):
         elif op == "delete":
             del parent[last]
         elif op == "rename" and isinstance(parent, dict):
-            parent[draw(st.text(max_size=8) | st.sampled_from(["name", "children", "child", "remap", "ref"]))] = (
+            parent[draw(st.text(max_size=8) | st.sampled_from(["name", "children", "child", "remap", "ref", "writes", "cases"]))] = (
                 parent.pop(last))
         elif op == "add" and isinstance(parent, dict):
             parent[draw(st.text(max_size=8))] = draw(values)

@@ -56,8 +56,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         mission = _load(args, args.mission)
     except MissionError as exc:
         return _error("run", str(exc))
-    if args.rate is not None and not args.rate > 0:
-        return _error("run", f"--rate must be > 0, got {args.rate}")
+    if args.rate is not None and not 0 < args.rate <= 10_000:
+        return _error("run", f"--rate must be in (0, 10000] Hz, got {args.rate}")
+    if args.max_ticks is not None and args.max_ticks < 1:
+        return _error("run", f"--max-ticks must be >= 1, got {args.max_ticks}")
+    if args.timeout is not None and not args.timeout > 0:
+        return _error("run", f"--timeout must be > 0 seconds, got {args.timeout}")
+    if not args.interval >= 0:
+        return _error("run", f"--interval must be >= 0 seconds, got {args.interval}")
     printer = ConsolePrinter(
         mission.tree, mode=args.print, interval_s=args.interval, unicode=False if args.ascii else None
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 from trees.engine.node import FAILURE, RUNNING, SUCCESS, Decorator, Node
@@ -123,8 +124,8 @@ class Timeout(Decorator):
     def __init__(self, child: Node, name: str | None = None, **kw: Any) -> None:
         super().__init__(child, name, **kw)
         self.seconds: float = self.params["seconds"]
-        if self.seconds < 0:
-            raise NodeConfigError(f"Timeout seconds must be >= 0, got {self.seconds}")
+        if not math.isfinite(self.seconds) or self.seconds < 0:
+            raise NodeConfigError(f"Timeout seconds must be a finite number >= 0, got {self.seconds}")
         self._start: float | None = None
 
     def _tick(self) -> Status:
@@ -159,8 +160,8 @@ class Delay(Decorator):
     def __init__(self, child: Node, name: str | None = None, **kw: Any) -> None:
         super().__init__(child, name, **kw)
         self.seconds: float = self.params["seconds"]
-        if self.seconds < 0:
-            raise NodeConfigError(f"Delay seconds must be >= 0, got {self.seconds}")
+        if not math.isfinite(self.seconds) or self.seconds < 0:
+            raise NodeConfigError(f"Delay seconds must be a finite number >= 0, got {self.seconds}")
         self._start: float | None = None
         self._waited = False
 

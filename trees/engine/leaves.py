@@ -73,6 +73,9 @@ class Scripted(Node):
         self.script: tuple[Status, ...] = parse_statuses(self.params["statuses"])
         self.repeat: bool = self.params["after"] == "repeat"
         self.writes: dict[str, Any] = dict(self.params["writes"] or {})
+        for port in self.writes:
+            if not isinstance(port, str) or not port:
+                raise NodeConfigError(f"Scripted writes: port names must be strings, got {port!r}")
         self.tick_times: list[float] = []
         self.halt_times: list[float] = []
 

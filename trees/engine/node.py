@@ -59,6 +59,9 @@ class Node:
         self.name: str = name if name else self.type_name
         self.params: dict[str, Any] = resolve_params(self.PARAMS, params, self.type_name)
         self.remap: dict[str, str] = dict(remap or {})
+        for port, key in self.remap.items():
+            if not isinstance(port, str) or not isinstance(key, str) or not key:
+                raise NodeConfigError(f"{self.type_name}: remap needs port -> entry names, got {port!r}: {key!r}")
         if not self.free_remap:
             known = {p.name for p in self.PORTS}
             for port in self.remap:
@@ -128,6 +131,11 @@ class Node:
 
     def _reset_memory(self) -> None:
         """Subclass hook: clear internal state kept between ticks."""
+
+    @property
+    def parent_id(self) -> int | None:
+        """Id of the parent node (None for the root)."""
+        return self.parent.id if self.parent is not None else None
 
     # -- context: clock and blackboard ---------------------------------------------------------------
     @property
