@@ -117,7 +117,6 @@ class M0609Kinematics:
     def __init__(self, limits: JointLimits = DEFAULT_LIMITS, urdf_path: Path = URDF_PATH) -> None:
         self.limits = limits
         self.robot = placo.RobotWrapper(str(urdf_path), placo.Flags.ignore_collisions)
-        self._q = self.robot.state.q.copy()
         self._arm = slice(7, 13)
         self._fingers = slice(13, 15)
         self._soft = (limits.soft_lower, limits.soft_upper)
@@ -178,7 +177,8 @@ class M0609Kinematics:
             rot_err = rotation_angle(current[:3, :3].T @ target[:3, :3])
             if pos_err < tol and rot_err < tol:
                 break
-        return state[self._arm].copy(), pos_err, rot_err
+        # Read q afresh: the solver may replace the state's array, leaving `state` stale.
+        return np.array(self.robot.state.q[self._arm]), pos_err, rot_err
 
     def ik(self, target: np.ndarray, reference_q=None, branches: tuple[int, ...] | None = None,
            tol: float = 1e-6) -> list[IKSolution]:
