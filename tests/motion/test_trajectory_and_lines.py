@@ -26,9 +26,9 @@ def test_two_point_trajectory_within_limits_and_exact_at_ends(a, b, scale):
     assert traj.velocity_ratio <= scale + 1e-9
     assert traj.acceleration_ratio <= scale + 1e-9
     # Finite differences of the samples agree with the reported velocities (the profile is what it says).
-    if len(traj.times) > 3:
-        fd = np.gradient(traj.positions, traj.times, axis=0)
-        assert np.max(np.abs(fd - traj.velocities)) <= 0.05 * np.max(np.abs(traj.velocities)) + 1e-6
+    fine = time_parameterize([a, b], speed_scale=scale, dt=traj.duration / 400)
+    fd = np.gradient(fine.positions, fine.times, axis=0)[1:-1]
+    assert np.max(np.abs(fd - fine.velocities[1:-1])) <= 0.01 * np.max(np.abs(fine.velocities)) + 1e-9
 
 
 def test_the_binding_joint_reaches_its_limit_and_jerk_is_reported():
