@@ -68,7 +68,14 @@ class JointTrajectory:
 
     def sample(self, t: float) -> np.ndarray:
         """Joint positions at time `t` by linear interpolation, clamped to the ends."""
-        return np.array([np.interp(t, self.times, self.positions[:, j]) for j in range(self.positions.shape[1])])
+        times = self.times
+        if t <= times[0]:
+            return self.positions[0].copy()
+        if t >= times[-1]:
+            return self.positions[-1].copy()
+        i = int(np.searchsorted(times, t, side="right"))
+        w = (t - times[i - 1]) / (times[i] - times[i - 1])
+        return (1.0 - w) * self.positions[i - 1] + w * self.positions[i]
 
 
 # Maps a TCP pose (4x4, base frame) and a seed joint vector to joint positions, or None if unreachable.

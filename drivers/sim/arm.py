@@ -13,8 +13,8 @@ from drivers.sim.scene import TCP_SITE
 from drivers.sim.world import SimWorld
 
 START_TOLERANCE = 0.05  # rad: a trajectory must start where the arm is
-SETTLE_POSITION = 2e-3  # rad
-SETTLE_VELOCITY = 2e-2  # rad/s
+SETTLE_POSITION = 3e-4  # rad (0.15 mm at the TCP at half reach)
+SETTLE_VELOCITY = 5e-3  # rad/s
 SETTLE_TIMEOUT = 2.0  # s after the trajectory's end
 LINE_STEP = 0.005  # m between Cartesian waypoints
 LINE_ANGLE_STEP = np.deg2rad(2.0)
@@ -57,7 +57,8 @@ def time_line_path(qs: np.ndarray, length: float, speed: float, rot_angle: float
 
 
 class SimArm(Arm):
-    """Joint-position-controlled M0609 in MuJoCo; `move_line` needs a Cartesian solver (IK) to be given."""
+    """Joint-position-controlled M0609 in MuJoCo; `move_line` solves IK with the given Cartesian solver, by
+    default the world model's placo kinematics (created on first use)."""
 
     def __init__(self, world: SimWorld, solver: CartesianSolver | None = None) -> None:
         self._world = world
@@ -102,7 +103,9 @@ class SimArm(Arm):
     def move_line(self, poses: Sequence[np.ndarray], speed: float) -> None:
         """Interpolate the TCP in straight lines through `poses`, solve IK at every waypoint, then follow it."""
         if self._solver is None:
-            raise DriverError("move_line: no Cartesian solver configured (pass one to make_sim or set_solver)")
+            from drivers.sim.line_solver import KinematicsLineSolver
+
+            self._solver = KinematicsLineSolver()
         if speed <= 0:
             raise DriverError(f"move_line: speed must be > 0 m/s, got {speed}")
         start = self.tcp_pose()

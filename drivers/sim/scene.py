@@ -3,7 +3,8 @@ domain parameters: table, areas, fixture, the M0609 with the RG2 and the wrist D
 
 Physics settings (chosen for >= 20x real time with every piece present): 2 ms step (the paper's PyBullet ran
 at 4.2 ms), implicit-fast integration (stiff servos stay stable), elliptic friction cones with impratio 10 (less
-creep of a held piece than pyramidal cones). Contacts: pieces collide with the table, the fixture, each other,
+creep of a held piece than pyramidal cones), 20 solver iterations at tolerance 1e-6. (MuJoCo 4's body sleeping
+was 3x faster but let the fingers pass through a sleeping piece, so it stays off.) Contacts: pieces collide with the table, the fixture, each other,
 the fingers and the wrist; the arm never collides with the table or itself.
 """
 
@@ -20,6 +21,8 @@ from world_model.puzzle.pieces import PIECES
 from world_model.robot.tooling import D435I, RG2
 
 TIMESTEP = 0.002
+SOLVER_ITERATIONS = 30
+SOLVER_TOLERANCE = 1e-6
 CAMERA_NAME = "wrist_camera"
 TCP_SITE = "tcp"
 GRIP_ACTUATOR = "act_grip"
@@ -57,7 +60,7 @@ def _gripper_mjcf() -> str:
     finger = []
     for name, axis, sign in (("l", "1 0 0", 1.0), ("r", "-1 0 0", -1.0)):
         finger.append(
-            f'<body name="finger_{name}_body">'
+            f'<body name="finger_{name}_body" gravcomp="1">'
             f'<joint name="finger_{name}" type="slide" axis="{axis}" range="0 {RG2.stroke_max / 2}" damping="2"/>'
             f'<geom name="pad_{name}" type="box" pos="{sign * fx / 2} 0 {zc}" size="{fx / 2} {fy / 2} {fz / 2}" '
             f'mass="0.05" rgba="0.25 0.25 0.25 1" {_FINGER}/>'
@@ -66,7 +69,7 @@ def _gripper_mjcf() -> str:
             f"</body>"
         )
     return (
-        f'<body name="rg2" pos="0 0 0">'
+        f'<body name="rg2" pos="0 0 0" gravcomp="1">'
         f'<geom name="rg2_housing" type="box" pos="0 0 {bz / 2}" size="{bx / 2} {by / 2} {bz / 2}" mass="0.78" '
         f'rgba="0.85 0.85 0.85 1" contype="{_ROBOT[0]}" conaffinity="{_ROBOT[1]}"/>'
         f'<site name="{TCP_SITE}" pos="0 0 {RG2.flange_to_tcp}" size="0.003" rgba="1 0 0 1" group="5"/>'
@@ -86,7 +89,7 @@ def _camera_mjcf(params: DomainParams) -> str:
     dy = (intr.height - 1) / 2 - intr.cy
     pixel = 3e-6
     return (
-        f'<body name="d435i" pos="{_f(pos)}">'
+        f'<body name="d435i" pos="{_f(pos)}" gravcomp="1">'
         f'<geom name="d435i_housing" type="box" pos="0 0 -0.013" size="0.045 0.0125 0.0125" rgba="0.15 0.15 0.15 1" '
         f'contype="0" conaffinity="0" mass="0.07"/>'
         f'<camera name="{CAMERA_NAME}" quat="{_f(_quat_wxyz(rot))}" resolution="{intr.width} {intr.height}" '
@@ -152,7 +155,8 @@ def build_scene_xml(layout: CellLayout, params: DomainParams, poses: dict[str, P
     flange = _gripper_mjcf() + _camera_mjcf(params)
     return f"""<mujoco model="soma_cell">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{TIMESTEP}" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option timestep="{TIMESTEP}" integrator="implicitfast" cone="elliptic" impratio="10" iterations="{SOLVER_ITERATIONS}"
+          ls_iterations="50" tolerance="{SOLVER_TOLERANCE}"/>
   <visual>
     <global offwidth="{intr.width}" offheight="{intr.height}"/>
     <quality shadowsize="0" offsamples="0"/>

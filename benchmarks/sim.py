@@ -1,0 +1,338 @@
+"""Simulation benchmark: physics speed, RGB-D frame time, and a scripted ground-truth pick-and-place.
+
+The pick-and-place here is a test harness, not a skill: it reads `SimBackend.ground_truth()` to find the
+pieces, plans a top-down grasp on the cube grid, and drives the arm through the driver interfaces.
+Run: `.venv/bin/python benchmarks/sim.py [--runs 100] [--slip-runs 100]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
+
+from drivers.interfaces import JointTrajectory, MotionStatus  # noqa: E402
+from drivers.sim import SimBackend, make_sim  # noqa: E402
+from drivers.sim.m0609_model import VELOCITY_LIMITS  # noqa: E402
+from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name  # noqa: E402
+from world_model.robot.tooling import RG2  # noqa: E402
+
+TICK = 0.01  # s per runner tick
+APPROACH_HEIGHT = 0.06  # m above the grasp/place height
+LINE_SPEED = 0.15  # m/s for the vertical moves
+JOINT_SPEED_FRACTION = 0.35
+FINGER_CLEARANCE = 0.012  # m each side when opening before a grasp
+GRIP_FORCE = 15.0  # N, the law's target
+PLACE_CLEARANCE = 0.002  # m above the table when releasing
+POSITION_TOLERANCE = 0.005  # m, placed piece vs target
+ANGLE_TOLERANCE = np.deg2rad(5.0)
+HOME_BRANCH = 2  # Doosan solution space of the home pose
+HOUSING_BELOW_TCP = RG2.flange_to_tcp - RG2.body_size[2]  # m from the TCP up to the housing's underside
+
+
+@dataclass(frozen=True)
+class TopGrasp:
+    """A top-down grasp: TCP pose (closing along its x axis, z down) and the width of the grasped run (m)."""
+
+    tcp: np.ndarray
+    width: float
+
+
+def top_down_pose(position: np.ndarray, yaw: float) -> np.ndarray:
+    """TCP pose pointing straight down with the closing axis at `yaw` in the table plane."""
+    pose = np.eye(4)
+    x = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    z = np.array([0.0, 0.0, -1.0])
+    pose[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    pose[:3, 3] = position
+    return pose
+
+
+def _grid_frame(pose: np.ndarray) -> tuple[float, np.ndarray]:
+    """Yaw of a resting piece's grid and its cells' integer map (signed permutation) in that yawed frame."""
+    rot = pose[:3, :3]
+    vertical = int(np.argmax(np.abs(rot[2])))
+    horizontal = rot[:, (vertical + 1) % 3]
+    yaw = float(np.arctan2(horizontal[1], horizontal[0]))
+    local = Rotation.from_euler("z", -yaw).as_matrix() @ rot
+    return yaw, np.round(local).astype(int)
+
+
+def plan_top_grasp(letter: str, pose: np.ndarray, cube_size: float) -> TopGrasp:
+    """The top-down grasp across one straight run of cubes that clears the fingers and the housing, closest
+    to the centre of mass (least torque in the grip)."""
+    yaw, grid = _grid_frame(pose)
+    cells = np.array(piece_by_name(letter).cells) @ grid.T
+    occupied = {tuple(c) for c in cells}
+    zmin, zmax = cells[:, 2].min(), cells[:, 2].max()
+    com = cells.mean(axis=0)
+    best: tuple[float, np.ndarray, int, float] | None = None
+    for axis in (0, 1):
+        step = np.eye(3, dtype=int)[axis]
+        for c in cells:
+            lo, hi = c.copy(), c.copy()
+            while tuple(lo - step) in occupied:
+                lo -= step
+            while tuple(hi + step) in occupied:
+                hi += step
+            layer = c[2] - zmin
+            # Fingers beside the run must find free cells at this layer and every layer above it.
+            blocked = any(tuple(end + k * np.array([0, 0, 1])) in occupied
+                          for end in (lo - step, hi + step) for k in range(0, zmax - c[2] + 1))
+            housing_clear = (zmax - zmin + 1) * cube_size < (layer + 0.5) * cube_size + HOUSING_BELOW_TCP - 0.005
+            if blocked or not housing_clear:
+                continue
+            centre = (lo + hi) / 2.0
+            score = float(np.linalg.norm((centre - com)[:2])) - 0.01 * layer
+            if best is None or score < best[0]:
+                best = (score, centre, axis, float((hi - lo)[axis] + 1) * cube_size)
+    if best is None:
+        raise RuntimeError(f"no top-down grasp for piece {letter} in this pose")
+    _, centre, axis, width = best
+    local = centre * cube_size
+    world = pose[:3, 3] + Rotation.from_euler("z", yaw).as_matrix() @ local
+    closing_yaw = yaw + (np.pi / 2 if axis == 1 else 0.0)
+    return TopGrasp(top_down_pose(world, closing_yaw), width)
+
+
+def joint_move(q0: np.ndarray, q1: np.ndarray, fraction: float = JOINT_SPEED_FRACTION, n: int = 40) -> JointTrajectory:
+    """A smooth (cosine-profile) joint move whose peak speed is `fraction` of each joint's limit."""
+    delta = np.abs(q1 - q0)
+    duration = max(float(np.max(delta / (fraction * VELOCITY_LIMITS))) * np.pi / 2, 0.2)
+    tau = np.linspace(0.0, 1.0, n)
+    s = (1.0 - np.cos(np.pi * tau)) / 2.0
+    return JointTrajectory(tau * duration, q0 + s[:, None] * (q1 - q0))
+
+
+class Harness:
+    """Drives one SimBackend through the driver interfaces with ground-truth targets."""
+
+    def __init__(self, backend: SimBackend, arm=None, gripper=None) -> None:
+        from world_model.robot.kinematics import M0609Kinematics
+
+        self.sim = backend
+        self.arm = arm or backend.arm
+        self.gripper = gripper or backend.gripper
+        self.kin = M0609Kinematics()
+
+    def wait(self, done, timeout: float) -> bool:
+        """Tick the backend until `done()` or `timeout` seconds of sim time."""
+        end = self.sim.clock.now() + timeout
+        while self.sim.clock.now() < end:
+            self.sim.step(TICK)
+            if done():
+                return True
+        return False
+
+    def wait_arm(self, timeout: float = 8.0) -> bool:
+        """Wait for the arm's motion to finish; True when it reached its goal."""
+        self.wait(lambda: self.arm.status() != MotionStatus.MOVING, timeout)
+        return self.arm.status() == MotionStatus.DONE
+
+    def wait_gripper(self, timeout: float = 2.0) -> None:
+        """Wait for the fingers to stop."""
+        self.wait(lambda: self.gripper.status() != MotionStatus.MOVING, timeout)
+
+    def joint_goal(self, tcp: np.ndarray, allow_flip: bool = True) -> np.ndarray:
+        """The IK solution nearest the current joints; with `allow_flip` also for the tool turned by 180 deg
+        about its axis (the same grasp for an empty gripper, not for a held piece)."""
+        q_now = self.arm.joint_positions()
+        best = None
+        for flip in (0.0, np.pi) if allow_flip else (0.0,):
+            target = tcp @ np.diag([np.cos(flip), np.cos(flip), 1.0, 1.0]) if flip else tcp
+            # Prefer the home branch (shoulder in front, elbow up, wrist not flipped): far from singularities.
+            solutions = self.kin.ik(target, reference_q=q_now, branches=(HOME_BRANCH,)) or self.kin.ik(
+                target, reference_q=q_now)
+            for sol in solutions:
+                cost = float(np.max(np.abs(sol.q - q_now) / VELOCITY_LIMITS))
+                if best is None or cost < best[0]:
+                    best = (cost, sol.q)
+        if best is None:
+            raise RuntimeError(f"no IK for TCP at {np.round(tcp[:3, 3], 3).tolist()}")
+        return best[1]
+
+    def move_to(self, tcp: np.ndarray, allow_flip: bool = True) -> bool:
+        """Joint move to a TCP pose."""
+        q_goal = self.joint_goal(tcp, allow_flip)
+        self.arm.move_joint(joint_move(self.arm.joint_positions(), q_goal))
+        return self.wait_arm()
+
+    def line_to(self, tcp: np.ndarray) -> bool:
+        """Straight-line TCP move, keeping the current tool orientation's IK branch."""
+        self.arm.move_line([tcp], LINE_SPEED)
+        return self.wait_arm()
+
+    def pick(self, letter: str) -> tuple[bool, np.ndarray]:
+        """Grasp and lift a piece; returns (holding, pose of the piece in the TCP frame)."""
+        gt = self.sim.ground_truth()
+        s = gt.domain.pieces[letter].cube_size
+        grasp = plan_top_grasp(letter, gt.piece_poses[letter], s)
+        above = grasp.tcp.copy()
+        above[2, 3] += APPROACH_HEIGHT
+        self.gripper.open(min(grasp.width + 2 * FINGER_CLEARANCE, RG2.stroke_max))
+        if not self.move_to(above):
+            return False, np.eye(4)
+        self.wait_gripper()
+        actual = self.arm.tcp_pose() if hasattr(self.arm, "tcp_pose") else above
+        down = actual.copy()
+        down[2, 3] = grasp.tcp[2, 3]
+        if not self.line_to(down):
+            return False, np.eye(4)
+        self.gripper.grip(max(grasp.width - 0.015, 0.0), GRIP_FORCE)
+        self.wait_gripper()
+        self.wait(lambda: False, 0.15)  # let the force law settle before lifting
+        up = down.copy()
+        up[2, 3] += APPROACH_HEIGHT
+        self.line_to(up)
+        self.wait(lambda: False, 0.1)
+        # Where the piece ended up in the hand (it may pivot a little as it leaves the table).
+        gt = self.sim.ground_truth()
+        in_tool = np.linalg.inv(gt.tcp_pose) @ gt.piece_poses[letter]
+        return self.gripper.object_detected(), in_tool
+
+    def place(self, letter: str, target: np.ndarray, in_tool: np.ndarray) -> bool:
+        """Carry the held piece above `target` (a resting piece pose), lower it, release, retract."""
+        tcp_place = target @ np.linalg.inv(in_tool)
+        tcp_place[2, 3] += PLACE_CLEARANCE
+        above = tcp_place.copy()
+        above[2, 3] += APPROACH_HEIGHT
+        ok = self.move_to(above, allow_flip=False) and self.line_to(tcp_place)
+        self.gripper.open(min(self.gripper.width() + 2 * FINGER_CLEARANCE, RG2.stroke_max))
+        self.wait_gripper()
+        retract = self.arm.tcp_pose()
+        retract[2, 3] += APPROACH_HEIGHT
+        self.line_to(retract)
+        return ok
+
+    def placed_within_tolerance(self, letter: str, target: np.ndarray) -> bool:
+        """Whether the piece rests at its target pose."""
+        self.wait(lambda: self.sim.ground_truth().piece_speeds[letter] < 0.005, 1.0)
+        pose = self.sim.ground_truth().piece_poses[letter]
+        dist = float(np.linalg.norm(pose[:3, 3] - target[:3, 3]))
+        angle = float(Rotation.from_matrix(pose[:3, :3].T @ target[:3, :3]).magnitude())
+        return dist < POSITION_TOLERANCE and angle < ANGLE_TOLERANCE
+
+
+def target_pose(start: np.ndarray, rng: np.random.Generator, cube_size: float, letter: str) -> np.ndarray:
+    """Where a piece goes: its staging pose mirrored to the other side of the table (y -> y - 0.62 m) and
+    turned by up to 20 deg about its cube centroid."""
+    cells = np.array(piece_by_name(letter).cells, dtype=float) * cube_size
+    centroid = start[:3, :3] @ cells.mean(axis=0) + start[:3, 3]
+    turn = np.eye(4)
+    turn[:3, :3] = Rotation.from_euler("z", rng.uniform(-np.deg2rad(20), np.deg2rad(20))).as_matrix()
+    to_centroid = np.eye(4)
+    to_centroid[:3, 3] = centroid
+    shift = np.eye(4)
+    shift[1, 3] = -0.62
+    return shift @ to_centroid @ turn @ np.linalg.inv(to_centroid) @ start
+
+
+def pick_place_episode(seed: int) -> tuple[int, int]:
+    """Move every piece of a randomised episode to its target; returns (pieces placed within tolerance, 7)."""
+    sim = make_sim(seed)
+    harness = Harness(sim)
+    rng = np.random.default_rng([seed, 7])
+    placed = 0
+    for letter in PIECE_LETTERS:
+        gt = sim.ground_truth()
+        target = target_pose(gt.piece_poses[letter], rng, gt.domain.pieces[letter].cube_size, letter)
+        holding, in_tool = harness.pick(letter)
+        if holding:
+            harness.place(letter, target, in_tool)
+            placed += harness.placed_within_tolerance(letter, target)
+    sim.close()
+    return placed, len(PIECE_LETTERS)
+
+
+def slip_episode(seed: int) -> bool:
+    """Pick one piece with a grasp slip injected 0.3 s into the transport; True when the piece was dropped
+    (it ends out of the gripper, resting on the table, and the gripper no longer senses it)."""
+    from drivers.faults import FaultPlan, inject
+
+    sim = make_sim(seed)
+    plan = FaultPlan.from_config([{"when": {"event": "transport", "delay": 0.3}, "fault": "grasp_slip"}])
+    faulty = inject(sim, plan, seed=seed)
+    harness = Harness(sim, arm=faulty.arm, gripper=faulty.gripper)
+    letter = PIECE_LETTERS[seed % len(PIECE_LETTERS)]
+    gt = sim.ground_truth()
+    target = target_pose(gt.piece_poses[letter], np.random.default_rng([seed, 7]),
+                         gt.domain.pieces[letter].cube_size, letter)
+    harness.pick(letter)
+    above = target.copy()
+    above[2, 3] += APPROACH_HEIGHT + 0.05
+    harness.move_to(top_down_pose(above[:3, 3], 0.0))
+    harness.wait(lambda: sim.ground_truth().piece_speeds[letter] < 0.005, 1.0)
+    gt = sim.ground_truth()
+    on_table = gt.piece_poses[letter][2, 3] < gt.table_z + 3 * gt.domain.pieces[letter].cube_size
+    dropped = letter not in gt.held_pieces and on_table and not faulty.gripper.object_detected()
+    sim.close()
+    return bool(dropped and len(faulty.injector.fired) == 1)
+
+
+def physics_speed(seconds: float = 4.0) -> float:
+    """Sim seconds per wall second with all pieces present and the arm sweeping through a joint move."""
+    sim = make_sim(0)
+    q0 = sim.arm.joint_positions()
+    q1 = q0 + np.array([0.8, 0.3, -0.3, 0.5, 0.4, 1.0])
+    start = time.perf_counter()
+    while sim.clock.now() < seconds:
+        if sim.arm.status() != MotionStatus.MOVING:
+            q = sim.arm.joint_positions()
+            sim.arm.move_joint(joint_move(q, q1 if np.allclose(q, q0, atol=0.05) else q0))
+        sim.step(TICK)
+    return seconds / (time.perf_counter() - start)
+
+
+def frame_ms(frames: int = 30) -> float:
+    """Median milliseconds per RGB-D capture."""
+    sim = make_sim(0)
+    sim.camera.capture()
+    times = []
+    for _ in range(frames):
+        sim.step(TICK)
+        t0 = time.perf_counter()
+        sim.camera.capture()
+        times.append((time.perf_counter() - t0) * 1e3)
+    sim.close()
+    return statistics.median(times)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the benchmark table and the summary line."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=100, help="randomised pick-and-place episodes (all 7 pieces)")
+    parser.add_argument("--slip-runs", type=int, default=100, help="pick-and-place runs with an injected slip")
+    args = parser.parse_args(argv)
+    from tqdm import tqdm
+
+    speeds = [physics_speed() for _ in range(3)]
+    speed = statistics.median(speeds)
+    frame = frame_ms()
+    success = 0
+    pieces_ok = 0
+    for seed in tqdm(range(args.runs), desc="pick-place", file=sys.stderr):
+        placed, total = pick_place_episode(seed)
+        pieces_ok += placed
+        success += placed == total
+    drops = sum(slip_episode(seed) for seed in tqdm(range(args.slip_runs), desc="slip", file=sys.stderr))
+    print(f"{'physics speed (x real time, median of 3)':45s} {speed:8.1f}")
+    print(f"{'RGB-D frame (ms, median of 30)':45s} {frame:8.1f}")
+    print(f"{'pick-place episodes, all 7 pieces placed':45s} {success:5d}/{args.runs}")
+    print(f"{'pieces placed within 5 mm / 5 deg':45s} {pieces_ok:5d}/{args.runs * 7}")
+    print(f"{'injected transport slips that dropped the piece':45s} {drops:5d}/{args.slip_runs}")
+    print(f"physics {speed:.1f}x real time; frame {frame:.1f} ms; pick-place {success}/{args.runs}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
