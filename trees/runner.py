@@ -23,7 +23,8 @@ BeforeTick = Callable[[float], Any]
 # World-model sections the runner keeps up to date from perception and the drivers (DESIGN.md); trees may
 # read them without a node writing them.
 WORLD_SECTIONS: dict[str, type] = {
-    "assembly": object, "pieces": object, "robot": object, "map": object, "operator": object, "failures": object,
+    "assembly": object, "pieces": object, "robot": object, "map": object, "plan": object, "operator": object,
+    "failures": object,
 }
 
 

@@ -6,12 +6,13 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
 from trees.cli.main import build_parser, main
 
-DEMO = "trees/missions/demo.yaml"
+DEMO = str(Path(__file__).resolve().parents[2] / "trees/missions/demo.yaml")
 
 
 def test_run_demo_succeeds_and_prints_summary(capsys):

@@ -2,6 +2,7 @@
 
 import io
 import time
+from pathlib import Path
 
 import pytest
 
@@ -10,6 +11,8 @@ from trees.console import ConsolePrinter, format_summary
 from trees.engine import AlwaysRunning, BehaviorTree, Delay, Scripted, Sequence, StatefulAction, Status
 from trees.mission import load_mission
 from trees.runner import run
+
+DEMO = Path(__file__).resolve().parents[2] / "trees/missions/demo.yaml"
 
 
 def test_sim_clock_advances_one_period_per_tick():
@@ -76,7 +79,7 @@ def test_wall_clock_sleeps_until_each_period():
 
 
 def test_mission_supplies_rate_clock_and_observers_are_detached():
-    mission = load_mission("trees/missions/demo.yaml")
+    mission = load_mission(DEMO)
     printer = ConsolePrinter(mission.tree, io.StringIO(), mode="changes")
     result = run(mission, observers=[printer])
     assert result.succeeded and result.sim_time == pytest.approx((result.ticks - 1) / 20)
@@ -89,7 +92,7 @@ def test_mission_supplies_rate_clock_and_observers_are_detached():
 
 
 def test_tree_printer_throttles_and_draws_ascii():
-    mission = load_mission("trees/missions/demo.yaml")
+    mission = load_mission(DEMO)
     stream = io.StringIO()
     printer = ConsolePrinter(mission.tree, stream, mode="tree", interval_s=3600.0, unicode=False, color=False)
     run(mission, observers=[printer])

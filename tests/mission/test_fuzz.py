@@ -37,7 +37,7 @@ REG.register(Produce)
 REG.register(Consume)
 
 SEEDS = [
-    Path("trees/missions/demo.yaml").read_text(),
+    (Path(__file__).resolve().parents[2] / "trees/missions/demo.yaml").read_text(),
     """\
 mission: ports
 rate_hz: 50

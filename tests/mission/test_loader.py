@@ -1,6 +1,7 @@
 """Loading valid missions: nested nodes, subtrees, includes, ports, sections, substitution."""
 
 import textwrap
+from pathlib import Path
 from typing import ClassVar
 
 import pytest
@@ -15,6 +16,8 @@ from trees.mission import (
     load_mission_text,
     load_substitutions,
 )
+
+DEMO = Path(__file__).resolve().parents[2] / "trees/missions/demo.yaml"
 
 
 class Produce(SyncAction):
@@ -61,7 +64,7 @@ def run_to_end(tree, limit=100):
 
 
 def test_demo_mission_runs_to_success():
-    mission = load_mission("trees/missions/demo.yaml")
+    mission = load_mission(DEMO)
     assert (mission.name, mission.rate_hz, mission.clock, mission.timeout_s) == ("demo", 20.0, "sim", 30.0)
     assert run_to_end(mission.tree) is Status.SUCCESS
     assert mission.tree.status_of("quick_place") is Status.IDLE  # halted by its Timeout

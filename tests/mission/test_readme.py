@@ -46,7 +46,7 @@ class Grasp(SyncAction):
 
 
 def test_readme_example_loads_and_succeeds(tmp_path):
-    readme = Path("trees/mission/README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "trees/mission/README.md").read_text()
     example = re.search(r"```yaml\n(mission: pick_demo.*?)```", readme, re.S).group(1)
     (tmp_path / "mission.yaml").write_text(example)
     (tmp_path / "common.yaml").write_text("subtrees: {}\n")
