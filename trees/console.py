@@ -19,8 +19,11 @@ def _supports_unicode(stream: TextIO) -> bool:
 
 
 class ConsolePrinter:
-    """Prints the tree with live statuses (mode 'tree', at most once per `interval_s` of wall time and
-    only after a change), every status change (mode 'changes'), or nothing until the summary ('quiet')."""
+    """Prints the tree with live statuses, every status change, or nothing until the summary.
+
+    Mode 'tree' draws at most once per `interval_s` of wall time and only after a change (redrawn in
+    place on a terminal); 'changes' prints one line per status change; 'quiet' prints nothing.
+    """
 
     def __init__(
         self,
@@ -37,14 +40,15 @@ class ConsolePrinter:
         self.mode = mode
         self.interval_s = interval_s
         self.unicode = _supports_unicode(self.stream) if unicode is None else unicode
-        is_tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.color = is_tty if color is None else color
+        self.is_tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.color = self.is_tty if color is None else color
         self.structure = tree.structure()
         self.statuses: dict[int, Status] = {info.id: Status.IDLE for info in self.structure}
         self.change_count = 0
         self.frames = 0
         self._dirty = False
         self._last_frame = float("-inf")
+        self._frame_lines = 0
 
     def on_status_change(self, event: StatusChange) -> None:
         """Track the status; in 'changes' mode print the change."""
@@ -64,8 +68,12 @@ class ConsolePrinter:
         self._last_frame = now
         self._dirty = False
         self.frames += 1
-        self.stream.write(f"-- tick {event.tick}  t={event.time:.2f} s  {event.status.value}\n")
-        self.stream.write(self.render() + "\n")
+        frame = f"-- tick {event.tick}  t={event.time:.2f} s  {event.status.value}\n{self.render()}\n"
+        if self.is_tty and self._frame_lines:
+            # Redraw in place on a terminal: back to the previous frame's first line, clear below.
+            self.stream.write(f"\033[{self._frame_lines}F\033[J")
+        self.stream.write(frame)
+        self._frame_lines = frame.count("\n")
         self.stream.flush()
 
     def render(self) -> str:

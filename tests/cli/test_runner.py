@@ -98,3 +98,20 @@ def test_tree_printer_throttles_and_draws_ascii():
     run(mission, observers=[printer])
     assert printer.frames == 1  # the first frame, then nothing within the interval
     assert stream.getvalue().isascii() and "> demo (Sequence)" in stream.getvalue()
+
+
+class FakeTerminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_tree_printer_redraws_in_place_on_a_terminal():
+    mission = load_mission(DEMO)
+    stream = FakeTerminal()
+    printer = ConsolePrinter(mission.tree, stream, mode="tree", interval_s=0.0)
+    run(mission, observers=[printer])
+    text = stream.getvalue()
+    frame_lines = len(mission.tree) + 1
+    assert printer.frames > 2 and printer.color
+    assert text.count(f"\033[{frame_lines}F\033[J") == printer.frames - 1
+    assert "\033[32m" in text  # SUCCESS in green
