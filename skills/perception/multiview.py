@@ -48,15 +48,15 @@ class MultiViewResult:
     residual_rms: list[float]
 
 
-def _sample(
-    view: DepthView, settings: MultiViewSettings, rng: np.random.Generator, num_objects: int, num_table: int
-) -> np.ndarray:
+def _split(view: DepthView, settings: MultiViewSettings) -> tuple[np.ndarray, np.ndarray]:
     points, _, _ = view_points(view, settings.stride)
     inside = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
     points = points[inside]
-    plane = fit_table_plane(points)
-    above = plane.height(points) > 0.004
-    objects, table = points[above], points[~above]
+    above = fit_table_plane(points).height(points) > 0.004
+    return points[above], points[~above]
+
+
+def _draw(objects: np.ndarray, table: np.ndarray, num_objects: int, num_table: int, rng: np.random.Generator):
     take_o = rng.choice(len(objects), min(len(objects), num_objects), replace=False)
     take_t = rng.choice(len(table), min(len(table), num_table), replace=False)
     return np.ascontiguousarray(np.concatenate([objects[take_o], table[take_t]]))
@@ -73,7 +73,8 @@ def register_views(
     registration = Registration(settings.max_iterations, settings.convergence, max_num_threads=1)
     corrected, corrections, residuals = [], [], []
     for index, view in enumerate(views):
-        samples = _sample(view, settings, rng, settings.object_points, settings.table_points)
+        objects, table = _split(view, settings)
+        samples = _draw(objects, table, settings.object_points, settings.table_points, rng)
         correction = np.eye(4)
         residual = 0.0
         if index > 0:
@@ -82,8 +83,8 @@ def register_views(
                 kernel=settings.kernel,
             ))
             residual = _residual(apply(correction, samples), voxels, settings.correspondence_distance)
-        voxels.add_points(apply(correction, _sample(view, settings, rng, settings.map_object_points,
-                                                     settings.map_table_points)))
+        voxels.add_points(apply(correction, _draw(objects, table, settings.map_object_points,
+                                                  settings.map_table_points, rng)))
         fixed = replace(view, camera_to_base=correction @ view.camera_to_base)
         corrected.append(fixed)
         corrections.append(correction)

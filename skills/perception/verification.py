@@ -19,6 +19,7 @@ from skills.perception.cloud import view_points
 from skills.perception.piece_models import piece_model, symmetric_rotation_error
 from skills.perception.registration import ModelFit, RegistrationSettings, register_to_model
 from skills.perception.rigid import apply, invert
+from skills.perception.table_plane import fit_table_plane
 from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 
@@ -38,7 +39,7 @@ class CellState(Enum):
 class OccupancySettings:
     """Voting thresholds; depths (m) are along each ray."""
 
-    stride: int = 2
+    stride: int = 3
     surface_inset: float = 0.3  # fraction of a cube behind the surface that counts as the filled cell
     free_margin: float = 0.004  # stop the free-space march this far before the surface
     step: float = 0.25  # march step as a fraction of the cube
@@ -65,24 +66,34 @@ class PlacementCheck:
         )
 
 
-def _figure_frame(layout: CellLayout) -> np.ndarray:
+def figure_frame(views: Sequence[DepthView], layout: CellLayout = DEFAULT_LAYOUT) -> np.ndarray:
+    """The figure's frame in the base frame: cell (0, 0, 0)'s corner at the layout's assembly origin in x, y,
+    on the table top as measured around the assembly (the real table is not exactly at its nominal height)."""
+    s = layout.cube_size
+    ox, oy, _ = layout.assembly_origin
+    points = np.concatenate([view_points(v, 4)[0] for v in views])
+    near = (np.abs(points[:, 0] - (ox + 1.5 * s)) < 0.15) & (np.abs(points[:, 1] - (oy + 1.5 * s)) < 0.15)
+    plane = fit_table_plane(points[near])
+    centre = np.array([ox, oy, 0.0])
     frame = np.eye(4)
-    frame[:3, 3] = (layout.assembly_origin[0], layout.assembly_origin[1], layout.assembly_origin[2] + layout.table_height)
+    frame[:3, 3] = (ox, oy, (plane.offset - plane.normal[:2] @ centre[:2]) / plane.normal[2])
     return frame
 
 
 def cell_occupancy(
     views: Sequence[DepthView], cells: Iterable[Cell], layout: CellLayout = DEFAULT_LAYOUT,
-    settings: OccupancySettings | None = None,
+    settings: OccupancySettings | None = None, frame: np.ndarray | None = None,
 ) -> dict[Cell, CellState]:
-    """Classify each figure cell (integer cells of the assembly, origin at layout.assembly_origin)."""
+    """Classify each figure cell (integer cells of the assembly; `frame` is the figure's frame in the base
+    frame, by default `figure_frame(views, layout)`)."""
     settings = settings or OccupancySettings()
+    frame = figure_frame(views, layout) if frame is None else frame
     cells = [tuple(int(v) for v in c) for c in cells]
     s = layout.cube_size
     extent = np.max(np.asarray(cells), axis=0) + 1
     filled_votes = np.zeros(tuple(extent), dtype=np.int64)
     empty_votes = np.zeros(tuple(extent), dtype=float)
-    to_figure = invert(_figure_frame(layout))
+    to_figure = invert(frame)
     box_high = extent * s
     for view in views:
         points, _, camera = view_points(view, settings.stride)

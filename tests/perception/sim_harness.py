@@ -1,0 +1,169 @@
+"""Test/benchmark harness around the MuJoCo simulator (drivers.sim): put the wrist camera where perception
+wants it (IK, then the joints are set directly: no motion is simulated), capture 5-frame bursts, run
+hand-eye calibration on synthetic chessboard images at reachable flange poses, place pieces into the
+assembly, and read ground truth in perception's conventions. Ground truth is read here only to score.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from chessboard_render import render_chessboard
+from drivers.sim.backend import SimBackend, make_sim
+from skills.perception.calibration import (
+    HandEyeCalibration, board_pose, calibrate_hand_eye, calibration_camera_poses, find_chessboard,
+)
+from skills.perception.depth_filter import clean_burst
+from skills.perception.rigid import invert, make_transform, rotation_z
+from skills.perception.views import DepthView
+from world_model.cell_layout import DEFAULT_LAYOUT
+from world_model.puzzle.pieces import piece_by_name
+from world_model.robot.kinematics import TCP_OFFSET, M0609Kinematics
+
+FLANGE_TO_TCP = make_transform(np.eye(3), [0.0, 0.0, TCP_OFFSET])
+HOME = np.deg2rad([0.0, 0.0, 90.0, 0.0, 90.0, 0.0])
+
+
+# The RG2 housing and fingers hide the lower part of the wrist camera's image (rows below ~250), so views
+# put their target in the upper part of the image: pitched up by this angle about the optical x axis.
+TARGET_PITCH = float(np.arctan2(115.0, 615.0))
+
+
+def look_at(eye, target, right_hint=(1.0, 0.0, 0.0), pitch: float = TARGET_PITCH) -> np.ndarray:
+    """Optical-frame pose (x right, y down, z forward) at `eye` that sees `target` `pitch` rad above the
+    image centre."""
+    eye, target = np.asarray(eye, float), np.asarray(target, float)
+    z = target - eye
+    z /= np.linalg.norm(z)
+    x = np.asarray(right_hint, float) - np.dot(right_hint, z) * z
+    x /= np.linalg.norm(x)
+    aimed = np.column_stack([x, np.cross(z, x), z])
+    c, s = np.cos(pitch), np.sin(pitch)
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+    return make_transform(aimed @ tilt, eye)
+
+
+# Azimuths (deg, about the target) from which the arm can reach an oblique view of the staging area.
+REACHABLE_AZIMUTHS = (140.0, 200.0, 260.0, 320.0)
+
+
+def orbit_poses(centre, count: int, distance: float = 0.55, tilt_deg: float = 30.0,
+                azimuths=REACHABLE_AZIMUTHS):
+    """A top view plus `count - 1` views tilted around `centre` from the given azimuths."""
+    centre = np.asarray(centre, float)
+    poses = [look_at(centre + [0.0, 0.0, distance], centre)]
+    for k in range(count - 1):
+        a = np.radians(azimuths[k % len(azimuths)])
+        d = distance * np.sin(np.radians(tilt_deg))
+        eye = centre + [d * np.cos(a), d * np.sin(a), distance * np.cos(np.radians(tilt_deg))]
+        poses.append(look_at(eye, centre, right_hint=(-np.sin(a), np.cos(a), 0.0)))
+    return poses
+
+
+@dataclass
+class SimCell:
+    """One randomised simulated episode with the robot model used to reach camera poses."""
+
+    sim: SimBackend
+    kinematics: M0609Kinematics
+
+    @classmethod
+    def create(cls, seed: int, randomize: bool = True, kinematics: M0609Kinematics | None = None) -> SimCell:
+        """A fresh seeded episode."""
+        return cls(make_sim(seed, randomize=randomize), kinematics or M0609Kinematics())
+
+    def close(self) -> None:
+        """Free the renderer."""
+        self.sim.close()
+
+    def flange_pose(self) -> np.ndarray:
+        """Flange pose from the measured joints through the robot model (what a skill would compute)."""
+        return self.kinematics.fk(self.sim.arm.joint_positions(), "link_6")
+
+    def move_flange(self, flange: np.ndarray) -> bool:
+        """Set the arm's joints to reach a flange pose (nearest solution to home); False if unreachable."""
+        solutions = self.kinematics.ik(flange @ FLANGE_TO_TCP, reference_q=HOME)
+        if not solutions:
+            return False
+        q = min(solutions, key=lambda s: float(np.linalg.norm(s.q - HOME))).q
+        world = self.sim.world
+        world.data.qpos[world.arm_qpos_adr] = q
+        world.data.qvel[world.arm_dof_adr] = 0.0
+        mujoco.mj_forward(world.model, world.data)
+        return True
+
+    def view(self, camera_to_base: np.ndarray, mounting: np.ndarray, frames: int = 5) -> DepthView | None:
+        """Move so that the camera (believed mounted at `mounting`) sits at `camera_to_base`, capture a burst,
+        filter it, and return it with the pose perception would believe (FK x mounting)."""
+        if not self.move_flange(camera_to_base @ invert(mounting)):
+            return None
+        captures = [self.sim.camera.capture() for _ in range(frames)]
+        depth, rgb = clean_burst([c.depth for c in captures], [c.rgb for c in captures])
+        return DepthView(depth, rgb, self.sim.camera.intrinsics, self.flange_pose() @ mounting)
+
+    def views(self, poses, mounting: np.ndarray) -> list[DepthView]:
+        """Filtered views from each reachable pose."""
+        return [v for v in (self.view(p, mounting) for p in poses) if v is not None]
+
+    def true_mounting(self) -> np.ndarray:
+        """Ground truth: the camera optical frame in the flange frame."""
+        return self.sim.ground_truth().camera_mounting
+
+    def hand_eye(self, rng: np.random.Generator, count: int = 12) -> HandEyeCalibration:
+        """Hand-eye calibration from `count` robot poses: the board images are rendered synthetically (the
+        scene has no chessboard) from the camera's true pose at the flange pose the arm really reached."""
+        gt = self.sim.ground_truth()
+        board = make_transform(rotation_z(0.2), [0.30, -0.20, gt.table_z + 0.001])
+        flanges, boards = [], []
+        nominal = self.sim.camera.mounting()
+        for camera in calibration_camera_poses(board, count):
+            if not self.move_flange(camera @ invert(nominal)):
+                continue
+            flange = self.flange_pose()
+            true_camera = flange @ gt.camera_mounting
+            image = render_chessboard(invert(true_camera) @ board, self.sim.camera.intrinsics, rng=rng)
+            corners = find_chessboard(image)
+            if corners is None:
+                continue
+            flanges.append(flange)
+            boards.append(board_pose(corners, self.sim.camera.intrinsics))
+        return calibrate_hand_eye(flanges, boards)
+
+    def piece_poses(self) -> dict[str, np.ndarray]:
+        """Ground truth in perception's convention: model frame at the centroid of the piece's cubes."""
+        gt = self.sim.ground_truth()
+        result = {}
+        for letter, pose in gt.piece_poses.items():
+            size = gt.domain.pieces[letter].cube_size
+            centroid = np.mean(np.asarray(piece_by_name(letter).cells, float), axis=0) * size
+            result[letter] = pose @ make_transform(np.eye(3), centroid)
+        return result
+
+    def set_piece_pose(self, letter: str, model_pose: np.ndarray) -> None:
+        """Teleport a piece (pose in perception's convention) without simulating physics."""
+        gt = self.sim.ground_truth()
+        size = gt.domain.pieces[letter].cube_size
+        centroid = np.mean(np.asarray(piece_by_name(letter).cells, float), axis=0) * size
+        sim_pose = model_pose @ make_transform(np.eye(3), -centroid)
+        world = self.sim.world
+        adr = world.model.joint(f"piece_{letter}_free").qposadr[0]
+        from scipy.spatial.transform import Rotation
+
+        x, y, z, w = Rotation.from_matrix(sim_pose[:3, :3]).as_quat()
+        world.data.qpos[adr : adr + 3] = sim_pose[:3, 3]
+        world.data.qpos[adr + 3 : adr + 7] = (w, x, y, z)
+        mujoco.mj_forward(world.model, world.data)
+
+    def table_z(self) -> float:
+        """Ground truth: the table top height in this episode."""
+        return self.sim.ground_truth().table_z
+
+
+STAGING_CENTRE = (*DEFAULT_LAYOUT.staging.center, 0.0)
