@@ -75,6 +75,7 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
     torch.set_num_threads(1)
     cfg, out = settings.config, Path(settings.out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    (out / "validation.csv").write_text("episode,env_steps,updates,wall_s,level,validation_success\n")
     rng = np.random.default_rng(settings.seed)
     agent = MaskedDQN(cfg, settings.mask, seed=settings.seed)
     replay = PrioritizedReplay(cfg.buffer_size, REPLAY_COLUMNS, alpha=cfg.per_alpha, seed=settings.seed)
@@ -151,6 +152,8 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
                 best_validation = rate
                 save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order, meta_now)
             rows[-1]["validation_success"] = rate
+            with (out / "validation.csv").open("a") as log:
+                log.write(f"{episode},{steps},{agent.updates},{now - start:.1f},{curriculum.level},{rate:.4f}\n")
             next_validation = time.monotonic() + settings.validate_every_s
         if bar is not None and episode % 50 == 0:
             bar.n = min(bar.total, int(time.monotonic() - start))
@@ -174,9 +177,11 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
 
 def _validate(agent: MaskedDQN, settings: TrainSettings) -> float:
     policy = PlacementPolicy(NumpyPolicy(agent.online), settings.mask, settings.order, {})
+    # The unmasked ablation is judged as it acts: greedy over every inside action.
+    everything = action_tables().inside
 
     def decide(occ: int, rem: int, cur: int, legal: np.ndarray) -> int:
-        return policy.decide(occ, rem, cur, legal)
+        return policy.decide(occ, rem, cur, legal if agent.config.use_mask else everything)
 
     if settings.order == "random":
         return evaluate(decide, "random", 3, settings.validate_episodes, VALIDATION_SEED, settings.mask).success_rate

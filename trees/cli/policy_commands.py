@@ -29,6 +29,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--no-curriculum", action="store_true", help="train on level 3 only")
     train.add_argument("--no-mask", action="store_true",
                        help="ablation: ignore the legal mask; illegal actions end the episode with a penalty")
+    train.add_argument("--promote-at", type=float, default=None,
+                       help="rolling success (over 200 episodes) that promotes to the next level (default 0.9)")
     train.add_argument("--epsilon-episodes", type=int, default=None, help="episodes of epsilon decay")
     train.add_argument("--final-mix", type=float, default=None,
                        help="at level 3, chance an episode starts at a lower level (default: the preset's)")
@@ -98,6 +100,10 @@ def _train(args: argparse.Namespace) -> int:
         changes["curriculum"] = False
     if args.no_mask:
         changes["use_mask"] = False
+    if args.promote_at is not None:
+        if not 0 < args.promote_at <= 1:
+            return _fail(f"--promote-at must be in (0, 1], got {args.promote_at}")
+        changes["promote_threshold"] = args.promote_at
     if args.epsilon_episodes is not None:
         changes["epsilon_decay_episodes"] = args.epsilon_episodes
     if args.final_mix is not None:

@@ -1,0 +1,23 @@
+"""A short training run must beat the random legal policy; it writes checkpoints, metrics and plots."""
+
+from dataclasses import replace
+
+from learned_policy.agent import FAST_PRESET
+from learned_policy.evaluation import evaluate, random_legal_decider
+from learned_policy.plots import plot_training
+from learned_policy.policy import PlacementPolicy
+from learned_policy.training import TrainSettings, train
+
+
+def test_short_training_beats_random_policy(tmp_path):
+    cfg = replace(FAST_PRESET, head="cells", hidden=(64,), demo_episodes=200, warmup_episodes=10,
+                  epsilon_start=0.3, epsilon_decay_episodes=100, promote_window=10**6, batch_size=32)
+    result = train(TrainSettings(order="agent", seed=0, minutes=3, max_episodes=200, out_dir=tmp_path, config=cfg,
+                                 validate_every_s=1e9, validate_episodes=10), progress=False)
+    assert result.episodes == 200 and result.updates > 100
+    assert result.metrics_path.read_text().count("\n") == 201
+    trained = evaluate(PlacementPolicy.load(result.last_path).decide, "agent", 1, 200, seed=77)
+    baseline = evaluate(random_legal_decider(0), "agent", 1, 200, seed=77)
+    assert trained.success_rate >= baseline.success_rate + 0.15, (trained.success_rate, baseline.success_rate)
+    pngs = plot_training(result.metrics_path, tmp_path)
+    assert all(p.stat().st_size > 1000 for p in pngs) and len(pngs) == 5
