@@ -3,7 +3,10 @@
 Shapes: Selector[G x Sequence[10 x success]], Sequence[G x Sequence[10 x success]],
 Parallel[G x Parallel[10 x running]] for G = 10 (100 leaves) and G = 100 (1,000 leaves).
 Prints median microseconds per tick and per ticked leaf for both engines and ends with
-`min speedup vs py_trees: <X>x`. Usage: python benchmarks/bt_tick.py [--samples N] [--target-ms MS]
+`min speedup vs py_trees: <X>x` over those six shapes. In them no status changes after the first tick,
+so an extra row (not in the minimum) makes every leaf change status on every tick to show what the
+observer dispatch costs: Sequence[10 x Sequence[10 x ForceSuccess[toggle]]] against py_trees'
+FailureIsSuccess[SuccessEveryN(2)]. Usage: python benchmarks/bt_tick.py [--samples N] [--target-ms MS]
 """
 
 from __future__ import annotations
@@ -16,7 +19,29 @@ from dataclasses import dataclass
 
 import py_trees
 
-from trees.engine import AlwaysRunning, AlwaysSuccess, BehaviorTree, Fallback, Parallel, Sequence, Status
+from trees.engine import (
+    AlwaysRunning,
+    AlwaysSuccess,
+    BehaviorTree,
+    Fallback,
+    ForceSuccess,
+    Node,
+    Parallel,
+    Sequence,
+    Status,
+)
+
+
+class Toggle(Node):
+    """SUCCESS and FAILURE on alternate ticks (py_trees' SuccessEveryN with n = 2)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._next_success = False
+
+    def _tick(self) -> Status:
+        self._next_success = not self._next_success
+        return Status.SUCCESS if self._next_success else Status.FAILURE
 
 
 class CountingObserver:
@@ -51,7 +76,8 @@ class Shape:
 
 def build_ours(shape: Shape) -> tuple[BehaviorTree, CountingObserver]:
     composite = {"selector": Fallback, "sequence": Sequence, "parallel": Parallel}
-    leaf = AlwaysSuccess if shape.leaf == "success" else AlwaysRunning
+    leaves = {"success": AlwaysSuccess, "running": AlwaysRunning, "toggle": lambda: ForceSuccess(Toggle())}
+    leaf = leaves[shape.leaf]
     inner = composite[shape.inner]
     root = composite[shape.outer](*(inner(*(leaf() for _ in range(10))) for _ in range(shape.groups)))
     tree = BehaviorTree(root)
@@ -69,39 +95,56 @@ def build_py_trees(shape: Shape) -> py_trees.behaviour.Behaviour:
         return py_trees.composites.Parallel(name, policy=py_trees.common.ParallelPolicy.SuccessOnAll(),
                                             children=children)
 
-    leaf = py_trees.behaviours.Success if shape.leaf == "success" else py_trees.behaviours.Running
+    def leaf(name: str) -> py_trees.behaviour.Behaviour:
+        if shape.leaf == "success":
+            return py_trees.behaviours.Success(name)
+        if shape.leaf == "running":
+            return py_trees.behaviours.Running(name)
+        return py_trees.decorators.FailureIsSuccess(name=f"f{name}", child=py_trees.behaviours.SuccessEveryN(name, 2))
+
     groups = [composite(shape.inner, f"g{g}", [leaf(f"l{g}_{i}") for i in range(10)]) for g in range(shape.groups)]
     return composite(shape.outer, "root", groups)
 
 
-def median_us_per_call(fn: Callable[[], object], samples: int, target_s: float) -> float:
-    """Median over `samples` timed batches; each batch runs about `target_s` seconds."""
+def batch_size(fn: Callable[[], object], target_s: float) -> int:
+    """Calls of `fn` that take about `target_s` seconds."""
     fn()
     start = time.perf_counter()
     fn()
-    once = max(time.perf_counter() - start, 1e-7)
-    batch = max(1, int(target_s / once))
-    timings = []
+    return max(1, int(target_s / max(time.perf_counter() - start, 1e-7)))
+
+
+def interleaved_medians(
+    ours: Callable[[], object], theirs: Callable[[], object], samples: int, target_s: float
+) -> tuple[float, float]:
+    """Median us per call of each, timing their batches alternately so both see the same machine load."""
+    batches = (batch_size(ours, target_s), batch_size(theirs, target_s))
+    timings: tuple[list[float], list[float]] = ([], [])
     for _ in range(samples):
-        start = time.perf_counter()
-        for _ in range(batch):
-            fn()
-        timings.append((time.perf_counter() - start) / batch * 1e6)
-    return statistics.median(timings)
+        for fn, batch, out in zip((ours, theirs), batches, timings, strict=True):
+            start = time.perf_counter()
+            for _ in range(batch):
+                fn()
+            out.append((time.perf_counter() - start) / batch * 1e6)
+    return statistics.median(timings[0]), statistics.median(timings[1])
 
 
 def count_ticked_leaves(shape: Shape) -> int:
     """Check the analytic leaf count by ticking a tree whose leaves count their ticks."""
     ticks = [0]
 
-    class Counting(AlwaysSuccess if shape.leaf == "success" else AlwaysRunning):
+    base = {"success": AlwaysSuccess, "running": AlwaysRunning, "toggle": Toggle}[shape.leaf]
+
+    class Counting(base):
         def _tick(self) -> Status:
             ticks[0] += 1
             return super()._tick()
 
     composite = {"selector": Fallback, "sequence": Sequence, "parallel": Parallel}
     inner = composite[shape.inner]
-    tree = BehaviorTree(composite[shape.outer](*(inner(*(Counting() for _ in range(10))) for _ in range(shape.groups))))
+    wrap = ForceSuccess if shape.leaf == "toggle" else (lambda node: node)
+    tree = BehaviorTree(composite[shape.outer](*(inner(*(wrap(Counting()) for _ in range(10)))
+                                                 for _ in range(shape.groups))))
     tree.tick()
     ticks[0] = 0
     tree.tick()
@@ -116,12 +159,13 @@ SHAPES = [
     Shape("Sequence[100 x Sequence[10 x success]]", "sequence", "sequence", "success", 100),
     Shape("Parallel[100 x Parallel[10 x running]]", "parallel", "parallel", "running", 100),
 ]
+TOGGLING = Shape("Sequence[10 x Sequence[10 x toggling]]", "sequence", "sequence", "toggle", 10)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=7, help="timed batches per measurement (median)")
-    parser.add_argument("--target-ms", type=float, default=40.0, help="duration of one batch in ms")
+    parser.add_argument("--samples", type=int, default=9, help="timed batches per measurement (median)")
+    parser.add_argument("--target-ms", type=float, default=25.0, help="duration of one batch in ms")
     args = parser.parse_args()
     target_s = args.target_ms / 1000.0
     header = (f"{'shape':<40} {'leaves':>6} {'ours us/tick':>13} {'us/leaf':>8} "
@@ -129,22 +173,22 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     speedups = []
-    for shape in SHAPES:
+    for shape in (*SHAPES, TOGGLING):
         leaves = shape.ticked_leaves
         assert count_ticked_leaves(shape) == leaves, shape
         ours, observer = build_ours(shape)
         ours.tick()
         first_changes, first_ticks = observer.changes, observer.ticks
-        ours_us = median_us_per_call(ours.tick, args.samples, target_s)
-        changes_per_tick = (observer.changes - first_changes) / (observer.ticks - first_ticks)
         root = build_py_trees(shape)
-        theirs_us = median_us_per_call(root.tick_once, args.samples, target_s)
+        ours_us, theirs_us = interleaved_medians(ours.tick, root.tick_once, args.samples, target_s)
+        changes_per_tick = (observer.changes - first_changes) / (observer.ticks - first_ticks)
         speedup = theirs_us / ours_us
-        speedups.append(speedup)
+        if shape is not TOGGLING:
+            speedups.append(speedup)
         print(f"{shape.name:<40} {leaves:>6} {ours_us:>13.1f} {ours_us / leaves:>8.3f} "
               f"{theirs_us:>17.1f} {theirs_us / leaves:>8.2f} {speedup:>7.1f}x {changes_per_tick:>12.2f}")
-    print(f"medians of {args.samples} batches of ~{args.target_ms:g} ms; 'changes/tick' = status changes "
-          "our observer received per tick after the first")
+    print(f"medians of {args.samples} interleaved batches of ~{args.target_ms:g} ms each; 'changes/tick' = status changes "
+          "our observer received per tick after the first; the toggling row is not in the minimum")
     print(f"min speedup vs py_trees: {min(speedups):.1f}x")
 
 

@@ -209,3 +209,15 @@ def test_change_stream_replays_to_the_live_statuses(root, n_ticks):
         assert replay[change.node_id] is change.old and change.old is not change.new
         replay[change.node_id] = change.new
     assert replay == tree.statuses()
+
+
+def test_emitted_events_equal_the_event_type_built_normally():
+    from trees.engine import StatusChange
+
+    recorder = StatusRecorder()
+    tree = BehaviorTree(AlwaysSuccess(name="a"), clock=SimClock(2.0))
+    tree.add_observer(recorder)
+    tree.tick()
+    (event,) = recorder.changes
+    assert type(event) is StatusChange
+    assert event == StatusChange(0, "a", IDLE, S, 2.0)

@@ -145,29 +145,32 @@ class Parallel(ControlNode):
         n = len(self.children)
         self.success_threshold = resolve_threshold(self.params["success_count"], n, "success_count")
         self.failure_threshold = resolve_threshold(self.params["failure_count"], n, "failure_count")
-        self._done = [False] * n
+        self._pending: list[Node] = list(self.children)
         self._successes = 0
         self._failures = 0
 
     def _tick(self) -> Status:
-        done = self._done
-        children = self.children
-        n = len(children)
-        for i in range(n):
-            if done[i]:
-                continue
-            status = children[i].tick()
+        # Finished children keep their result and are skipped: iterate only over the pending ones.
+        pending = self._pending
+        finished: list[Node] | None = None
+        for child in pending:
+            status = child.tick()
             if status is RUNNING:
                 continue
-            done[i] = True
+            if finished is None:
+                finished = []
+            finished.append(child)
             if status is SUCCESS:
                 self._successes += 1
                 if self._successes >= self.success_threshold:
                     return self._finish(SUCCESS)
             else:
                 self._failures += 1
-                if self._failures >= self.failure_threshold or self._failures > n - self.success_threshold:
+                if (self._failures >= self.failure_threshold
+                        or self._failures > len(self.children) - self.success_threshold):
                     return self._finish(FAILURE)
+        if finished is not None:
+            self._pending = [child for child in pending if child not in finished]
         if self._successes >= self.success_threshold:
             return self._finish(SUCCESS)
         return RUNNING
@@ -182,7 +185,7 @@ class Parallel(ControlNode):
         self._reset_memory()
 
     def _reset_memory(self) -> None:
-        self._done = [False] * len(self.children)
+        self._pending = list(self.children)
         self._successes = 0
         self._failures = 0
 

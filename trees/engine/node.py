@@ -7,6 +7,7 @@ its last result until it is ticked again, halted (RUNNING -> IDLE) or reset.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
@@ -27,6 +28,30 @@ NodeKind = Literal["condition", "action", "control", "decorator"]
 
 _MISSING: Any = object()
 _NO_LISTENERS: tuple = ()
+
+
+def _fast_status_change_factory() -> Any:
+    """StatusChange(...) without the frozen-dataclass __init__ (about half its cost): the slots are set
+    through their descriptors. Falls back to the constructor if the event's fields ever change."""
+    names = [f.name for f in dataclasses.fields(StatusChange)]
+    if names != ["node_id", "path", "old", "new", "time"] or "__slots__" not in StatusChange.__dict__:
+        return StatusChange
+    new = object.__new__
+    set_id, set_path, set_old, set_new, set_time = (getattr(StatusChange, n).__set__ for n in names)
+
+    def make(node_id: int, path: str, old: Status, status: Status, time: float) -> StatusChange:
+        event = new(StatusChange)
+        set_id(event, node_id)
+        set_path(event, path)
+        set_old(event, old)
+        set_new(event, status)
+        set_time(event, time)
+        return event
+
+    return make
+
+
+_make_change = _fast_status_change_factory()
 
 
 class NodeTickError(RuntimeError):
@@ -102,7 +127,7 @@ class Node:
         self.status = new
         listeners = self._listeners
         if listeners:
-            event = StatusChange(self.id, self.path, old, new, self._tree.clock.now())
+            event = _make_change(self.id, self.path, old, new, self._tree.clock.now())
             for listener in listeners:
                 listener(event)
 
