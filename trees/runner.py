@@ -1,8 +1,9 @@
 """The tick loop: tick a tree at a fixed rate on a clock until it finishes, is stopped or runs out of time.
 
-On a simulated clock (anything with `advance(dt)`) the runner advances time by one period per tick and
-never sleeps, so runs are faster than real time and deterministic; `before_tick` hooks (the simulator
-stepping physics) get that period first. On the wall clock it sleeps until each next period.
+On a simulated clock (anything with `advance(dt)`) time moves one period per tick and the runner never
+sleeps, so runs are faster than real time and deterministic. `before_tick` hooks get that period first;
+the simulator's hook steps physics and advances the clock itself, and the runner advances the clock only
+when no hook did. On the wall clock the runner sleeps until each next period.
 Ctrl-C halts the tree cleanly and the result says `interrupted`.
 """
 
@@ -116,10 +117,13 @@ def run(
             if max_ticks is not None and ticks >= max_ticks:
                 stopped_by = "max_ticks"
                 break
+            before = clock.now()
             for hook in before_tick:
                 hook(period)
             if advance is not None:
-                advance(period)
+                # The simulator's hook steps physics and the clock together; advance only if none did.
+                if clock.now() == before:
+                    advance(period)
             else:
                 next_deadline += period
                 delay = next_deadline - time.monotonic()

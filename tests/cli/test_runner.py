@@ -25,6 +25,13 @@ def test_sim_clock_advances_one_period_per_tick():
     assert dts == [pytest.approx(0.05)] * 20  # before every tick but the first
 
 
+def test_a_hook_that_advances_the_sim_clock_is_not_doubled():
+    clock = SimClock()
+    tree = BehaviorTree(Delay(Scripted(statuses=["SUCCESS"]), seconds=1.0))
+    result = run(tree, clock, 10.0, before_tick=[clock.advance])  # as the simulator's step(dt) does
+    assert result.ticks == 11 and clock.now() == pytest.approx(1.0)
+
+
 def test_max_ticks_halts_the_tree():
     leaf = AlwaysRunning()
     tree = BehaviorTree(Sequence(leaf))
