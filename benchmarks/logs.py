@@ -2,10 +2,14 @@
 `tree --at` times on a 10-minute log.
 
 The representative run is logs.sample_run: a tree of 36 nodes ticked at 10 Hz, joint states at 50 Hz, /tf at
-20 Hz, a 640x480 colour + depth frame at 1 Hz (JPEG + 16UC1), the map at 0.2 Hz, status changes, world
-snapshots on change, placements, grasp plans, a fault and a failure. Overhead is the CPU time the logger adds
-per second of run time (the same script with and without a logger, frames synthesised in both), i.e. the
-share of a real-time run's budget it takes.
+20 Hz, a 640x480 colour frame at 1 Hz (JPEG) with depth (16UC1, 2 mm noise) every 5 s, the map at 0.2 Hz,
+status changes, world snapshots on change, placements, grasp plans, a fault and a failure.
+
+Overhead (last line) is the CPU time the logger adds per second of run time (the same script with and
+without a logger, frames made in both): the share of a real-time run's budget. Where the MuJoCo backend
+imports, a second figure puts the same logger cost against a run that steps the real simulation and renders
+its camera: the share when the simulation runs as fast as it can, with no perception or planning work
+(an upper bound, since real runs spend far more CPU in their skills).
 """
 
 from __future__ import annotations
@@ -56,6 +60,37 @@ def overhead(seconds: float, repeats: int, tmp: Path) -> tuple[float, float, flo
     return statistics.median(without), statistics.median(with_log), 100.0 * extra / seconds, path
 
 
+def sim_overhead(seconds: float, repeats: int, tmp: Path) -> tuple[float, float, float] | None:
+    """(CPU s without, with, overhead %) of the script driving the MuJoCo backend; None if it cannot load."""
+    try:
+        from drivers.sim.backend import make_sim
+    except Exception as exc:  # no MuJoCo or no GL here: the figure is skipped, with the reason
+        print(f"(sim comparison skipped: {type(exc).__name__}: {exc})")
+        return None
+    sim = make_sim(0, randomize=False)
+
+    def capture(_t: float) -> tuple:
+        frame = sim.camera.capture()
+        return frame.rgb, frame.depth
+
+    try:
+        capture(0.0)
+    except Exception as exc:  # headless GL missing
+        print(f"(sim comparison skipped: cannot render: {type(exc).__name__}: {exc})")
+        return None
+    without, with_log = [], []
+    for _ in range(repeats):
+        without.append(_cpu(lambda: drive(None, seconds, step=sim.step, capture=capture)))
+
+        def logged() -> None:
+            with open_run_log(tmp / "sim.mcap", "bench_sim") as log:
+                drive(log, seconds, step=sim.step, capture=capture)
+
+        with_log.append(_cpu(logged))
+    extra = statistics.median(w - o for w, o in zip(with_log, without, strict=True))
+    return statistics.median(without), statistics.median(with_log), 100.0 * extra / statistics.median(without)
+
+
 def channel_bytes(path: Path) -> list[tuple[str, int, int]]:
     """(topic, messages, payload bytes) per channel, largest first."""
     from mcap.reader import make_reader
@@ -87,6 +122,11 @@ def main() -> int:
         print(f"{'logger CPU per run second':<34}{pct * 10:>9.1f} ms")
         print(f"{'overhead (share of run time)':<34}{pct:>9.2f} %")
         print(f"{'bytes per minute (default rates)':<34}{mb_min:>8.2f} MB")
+        sim = sim_overhead(min(args.seconds, 20.0), args.repeats, tmp)
+        if sim is not None:
+            print(f"{'MuJoCo run without logger':<34}{sim[0]:>10.3f}")
+            print(f"{'MuJoCo run with logger':<34}{sim[1]:>10.3f}")
+            print(f"{'overhead vs bare MuJoCo run':<34}{sim[2]:>9.2f} %")
         print()
         print(f"{'channel':<38}{'msgs':>7}{'payload MB':>12}{'share':>8}")
         rows = channel_bytes(short_log)

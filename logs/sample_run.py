@@ -8,7 +8,7 @@ failure and retry. Events go to the logger exactly as the runner would send them
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -101,15 +101,22 @@ def _image(t: float, h: int = 480, w: int = 640) -> np.ndarray:
     return img
 
 
-def _depth(t: float, h: int = 480, w: int = 640) -> np.ndarray:
+def _depth(t: float, rng: np.random.Generator, h: int = 480, w: int = 640) -> np.ndarray:
+    """A synthetic depth frame (m) with the D435i's 2 mm noise, which is what makes real depth costly to store."""
     yy, xx = np.mgrid[0:h, 0:w]
-    return (0.45 + 0.0002 * yy + 0.01 * np.sin(xx / 50.0 + t)).astype(np.float32)
+    clean = 0.45 + 0.0002 * yy + 0.01 * np.sin(xx / 50.0 + t)
+    return (clean + rng.normal(0.0, D435I.depth_noise_sigma, (h, w))).astype(np.float32)
 
 
 def drive(logger: RunLogger | None, duration_s: float, rate_hz: float = 10.0, joint_hz: float = 50.0,
-          camera: bool = True, camera_hz: float = 1.0, seed: int = 0) -> int:
+          camera: bool = True, camera_hz: float = 1.0, seed: int = 0,
+          step: Callable[[float], None] | None = None,
+          capture: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = None) -> int:
     """Play the scripted run for `duration_s` of run time into `logger` (None: do the same work without
-    logging, for timing). Returns the number of root ticks. The script loops over the pieces if needed."""
+    logging, for timing). Returns the number of root ticks. The script loops over the pieces if needed.
+
+    `step(dt)` is called before every tick but the first (e.g. a simulator's physics) and `capture(t)` gives
+    the camera frames (rgb, depth in m) instead of the synthetic ones, so a benchmark can include real work."""
     rng = np.random.default_rng(seed)
     letters = tuple(p.piece for p in CUBE_SOLUTION)
     tree = sample_tree(letters)
@@ -154,7 +161,7 @@ def drive(logger: RunLogger | None, duration_s: float, rate_hz: float = 10.0, jo
             next_joint += dt_joint
         if camera and t >= next_frame:
             # The frames exist with or without a logger (the camera driver renders them), so time them in both.
-            rgb, depth = _image(t), _depth(t)
+            rgb, depth = capture(t) if capture is not None else (_image(t), _depth(t, rng))
             if logger is not None:
                 logger.log_camera(t, rgb, depth, D435I.intrinsics)
                 logger.log_map(t, cloud)
@@ -201,6 +208,8 @@ def drive(logger: RunLogger | None, duration_s: float, rate_hz: float = 10.0, jo
         if logger is not None:
             logger.on_tick(TickEvent(ticks, t, Status.RUNNING))
         t = ticks * dt_tick
+        if step is not None:
+            step(dt_tick)
     return ticks
 
 

@@ -30,6 +30,7 @@ from mcap_ros2._dynamic import serialize_dynamic
 
 from logs import ros_messages as rm
 from logs import topics as tp
+from logs.fast_cdr import FAST_ENCODERS
 from logs.records import GraspPlanRecord, PlacementDecision, Transform, TreeNodeInfo, WorldSnapshot
 from logs.schemas import ros2_type_name, schema_text
 from logs.topics import LOG_FORMAT_VERSION, OUTCOME_METADATA, RUN_METADATA
@@ -61,6 +62,8 @@ class LogConfig:
     joint_states_hz: float = 50.0
     tf_hz: float = 20.0
     camera_hz: float = 1.0
+    # Noisy depth hardly compresses (~15 ms and ~200 KB a frame), so it goes with every fifth colour frame.
+    depth_hz: float = 0.2
     map_hz: float = 0.2
     image_format: str = "jpeg"  # jpeg or png (CompressedImage), or raw (Image rgb8)
     jpeg_quality: int = 85
@@ -77,7 +80,7 @@ class LogConfig:
         if self.compression not in ("zstd", "lz4", "none"):
             raise LogConfigError(f"log.compression is {self.compression!r}; expected zstd, lz4 or none",
                                  "compression")
-        for name in ("joint_states_hz", "tf_hz", "camera_hz", "map_hz", "flush_period"):
+        for name in ("joint_states_hz", "tf_hz", "camera_hz", "depth_hz", "map_hz", "flush_period"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not value >= 0:
                 raise LogConfigError(f"log.{name} is {value!r}; expected a number >= 0", name)
@@ -259,8 +262,9 @@ class RunLogger:
 
     def log_camera(self, time_s: float, rgb: np.ndarray | None = None, depth: np.ndarray | None = None,
                    intrinsics: Any = None, frame_id: str = "camera_color_optical_frame") -> bool:
-        """A camera frame, throttled to `camera_hz`: colour (HxWx3 uint8), depth (HxW metres float or uint16
-        mm) and camera_info from `intrinsics` (width, height, fx, fy, cx, cy). Returns whether it was written."""
+        """A camera frame, throttled to `camera_hz`: colour (HxWx3 uint8), camera_info from `intrinsics` (width,
+        height, fx, fy, cx, cy) and, further throttled to `depth_hz`, depth (HxW metres float or uint16 mm).
+        Returns whether the frame was written."""
         if not self._due("camera", time_s, self.config.camera_hz):
             return False
         ns = self._ns(time_s)
@@ -270,7 +274,7 @@ class RunLogger:
             else:
                 self._write(tp.COLOR_COMPRESSED, time_s, rm.compressed_image(
                     ns, frame_id, np.asarray(rgb), self.config.image_format, self.config.jpeg_quality), ns)
-        if depth is not None:
+        if depth is not None and self._due("depth", time_s, self.config.depth_hz):
             d = np.asarray(depth)
             d = d if d.dtype == np.uint16 else rm.depth_to_mm(d)
             self._write(tp.DEPTH_RAW, time_s, rm.raw_image(ns, frame_id, d), ns)
@@ -370,7 +374,8 @@ class RunLogger:
                 text = schema_text(topic.type)
                 schema_id = self._mcap.register_schema(schema_name, SchemaEncoding.ROS2, text.encode())
                 self._schemas[schema_name] = schema_id
-                self._encoders[schema_name] = serialize_dynamic(schema_name, text)[schema_name]
+                self._encoders[schema_name] = FAST_ENCODERS.get(schema_name) or \
+                    serialize_dynamic(schema_name, text)[schema_name]
             channel_id = self._mcap.register_channel(topic.name, MessageEncoding.CDR, schema_id,
                                                      tp.channel_metadata(topic))
             self._channels[topic.name] = channel_id
