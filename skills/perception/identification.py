@@ -89,13 +89,19 @@ def observe_grid(
     axes = _plane_axes(plane)
     local = points @ axes
     local[:, 2] -= plane.offset
-    rect = cv2.minAreaRect(local[:, :2].astype(np.float32))
+    # The footprint comes from top-face points (heights near a whole number of cubes): side faces seen
+    # at an angle and stray points from a touching neighbour would skew the rectangle and its corner.
+    level = local[:, 2] / cube_size
+    top_face = (np.abs(level - np.round(level)) * cube_size < 0.003) & (np.round(level) >= 1)
+    footprint = local[top_face] if top_face.sum() >= 20 else local
+    rect = cv2.minAreaRect(footprint[:, :2].astype(np.float32))
     yaw = np.radians(rect[2])
     c, s = np.cos(yaw), np.sin(yaw)
     planar = np.array([[c, -s], [s, c]])
     uv = local[:, :2] @ planar
-    corner = np.percentile(uv, 0.5, axis=0)
-    extent = np.percentile(uv, 99.5, axis=0) - corner
+    footprint_uv = footprint[:, :2] @ planar
+    corner = np.percentile(footprint_uv, 0.5, axis=0)
+    extent = np.percentile(footprint_uv, 99.5, axis=0) - corner
     size = np.maximum(1, np.round(extent / cube_size).astype(int))
     # Re-centre the lattice on the footprint so a slightly short or long extent splits evenly at both ends.
     corner = corner + (extent - size * cube_size) / 2 - _PAD * cube_size

@@ -1,0 +1,126 @@
+"""Detection on MuJoCo-rendered frames with 2 mm depth noise: each stage, then whole scenes with touching
+pieces, a missing piece, pieces on their side and a partly hidden piece."""
+
+import numpy as np
+import pytest
+
+from scene_render import PALETTE, PlacedPiece, Scene, SceneRenderer, look_at, random_layout, resting_pose
+from skills.perception import detection
+from skills.perception.identification import match_pieces, observe_grid, table_raster
+from skills.perception.piece_models import all_piece_models, piece_model, symmetric_rotation_error
+from skills.perception.segmentation import segment_objects
+from world_model.cell_layout import DEFAULT_LAYOUT
+
+CENTRE = np.array([*DEFAULT_LAYOUT.staging.center, 0.0])
+
+
+def camera_poses(centre=CENTRE, count=5, distance=0.5, tilt=30.0):
+    poses = [look_at(centre + [0, 0, distance], centre)]
+    for k in range(count - 1):
+        a = 2 * np.pi * k / (count - 1) + 0.3
+        d = distance * np.sin(np.radians(tilt))
+        poses.append(look_at(centre + [d * np.cos(a), d * np.sin(a), distance * np.cos(np.radians(tilt))], centre))
+    return poses
+
+
+def render_views(pieces, seed, count=5, boxes=(), centre=CENTRE):
+    rng = np.random.default_rng(seed)
+    renderer = SceneRenderer(Scene(list(pieces), list(boxes)))
+    try:
+        return [renderer.view(pose, rng) for pose in camera_poses(centre, count)]
+    finally:
+        renderer.close()
+
+
+def errors(detected, truth):
+    model = piece_model(detected.letter)
+    return (
+        float(np.linalg.norm(detected.pose[:3, 3] - truth[:3, 3])),
+        float(np.degrees(symmetric_rotation_error(model, truth[:3, :3], detected.pose[:3, :3]))),
+    )
+
+
+def assert_all_found(result, pieces, position_mm=1.5, rotation_deg=3.0):
+    found = {d.letter: d for d in result.detections}
+    assert sorted(found) == sorted(p.letter for p in pieces)
+    for piece in pieces:
+        position, rotation = errors(found[piece.letter], piece.pose)
+        assert position < position_mm / 1000 and rotation < rotation_deg, (piece.letter, position, rotation)
+
+
+@pytest.fixture(scope="module")
+def apart_scene():
+    pieces = random_layout(np.random.default_rng(11))
+    return pieces, render_views(pieces, 11)
+
+
+def test_stages_table_segments_and_grids(apart_scene):
+    pieces, views = apart_scene
+    points, colors, _ = detection.fuse_views(views[:1], 3)
+    plane = detection.fit_table_plane(points)
+    assert abs(plane.offset) < 0.001 and plane.normal[2] > 0.9999
+    on_table, above = detection.split_table(points, plane, 0.004)
+    segments = segment_objects(points[above], colors[above])
+    assert len(segments) == 7
+    table = table_raster(points[on_table], plane)
+    models = all_piece_models()
+    for segment in segments:
+        grid = observe_grid(segment.points, plane, 0.025, table)
+        nearest = min(pieces, key=lambda p: np.linalg.norm(p.pose[:2, 3] - segment.points[:, :2].mean(axis=0)))
+        letters = [h.letter for h in match_pieces(grid, models)]
+        assert nearest.letter in letters
+
+
+def test_seven_pieces_apart_are_all_identified_and_localised(apart_scene):
+    pieces, views = apart_scene
+    result = detection.detect_pieces(views)
+    assert_all_found(result, pieces, position_mm=1.0, rotation_deg=2.0)
+    assert not result.unexplained
+    for d in result.detections:
+        sigma = np.sqrt(np.diag(d.covariance))
+        assert np.all(sigma[:3] < 0.001) and np.all(sigma[3:] < np.radians(2))
+        assert np.all(np.linalg.eigvalsh(d.covariance) > 0)
+
+
+def test_touching_pieces_are_separated_and_identified():
+    # L flat, T flat pushed against its long side, V standing against the T's end: faces in contact.
+    s = DEFAULT_LAYOUT.cube_size
+    x, y = 0.25, 0.30
+    pieces = [
+        PlacedPiece("L", resting_pose("L", 0, 0.0, (x, y)), PALETTE["L"]),
+        PlacedPiece("T", resting_pose("T", 0, 0.0, (x, y + 2 * s + 0.0002)), PALETTE["T"]),
+        PlacedPiece("P", resting_pose("P", 0, 0.0, (x + 3 * s + 0.0002, y + s)), PALETTE["P"]),
+    ]
+    views = render_views(pieces, 3, centre=np.array([x + 2 * s, y + 1.5 * s, 0.0]))
+    result = detection.detect_pieces(views)
+    assert_all_found(result, pieces)
+
+
+def test_missing_piece_is_not_invented():
+    pieces = [p for p in random_layout(np.random.default_rng(5)) if p.letter != "Z"]
+    result = detection.detect_pieces(render_views(pieces, 5))
+    assert "Z" not in {d.letter for d in result.detections}
+    assert_all_found(result, pieces)
+
+
+@pytest.mark.parametrize("letter", ["L", "T", "P", "A"])
+def test_piece_on_its_side(letter):
+    # The orientation of the piece that stands tallest: on its end or on its side.
+    model = piece_model(letter)
+    tallest = max(range(len(model.footprints)), key=lambda k: model.footprints[k].heights.max())
+    pieces = [PlacedPiece(letter, resting_pose(letter, tallest, 0.7, (0.29, 0.31)), PALETTE[letter])]
+    result = detection.detect_pieces(render_views(pieces, 7, centre=np.array([0.30, 0.32, 0.0])))
+    assert_all_found(result, pieces)
+
+
+def test_partly_hidden_piece_behind_a_tall_block():
+    # The 10 cm block hides a corner of the Z from the oblique views on its side.
+    pieces = [PlacedPiece("Z", resting_pose("Z", 0, 0.4, (0.28, 0.30)), PALETTE["Z"])]
+    block = ((0.372, 0.30, 0.05), (0.012, 0.04, 0.05), (0.5, 0.5, 0.5))
+    views = render_views(pieces, 9, boxes=[block])
+    for subset in (views, *([v] for v in views[1:3])):
+        result = detection.detect_pieces(subset)
+        assert [d.letter for d in result.detections] == ["Z"]
+        position, rotation = errors(result.detections[0], pieces[0].pose)
+        assert position < 0.0015 and rotation < 3.0
+        assert len(result.unexplained) == 1  # the block
