@@ -21,6 +21,7 @@ from trees.engine import (
     Scripted,
     Sequence,
     Status,
+    SubTree,
     Timeout,
 )
 
@@ -225,3 +226,33 @@ class TestLeaves:
         tree.tick()
         tree.halt()
         assert leaf.status is S and leaf.halt_count == 0
+
+
+@pytest.mark.parametrize(
+    "build",
+    [
+        lambda c: Inverter(c),
+        lambda c: ForceSuccess(c),
+        lambda c: ForceFailure(c),
+        lambda c: Retry(c, num_attempts=3),
+        lambda c: Repeat(c, num_cycles=3),
+        lambda c: Timeout(c, seconds=10.0),
+        lambda c: Delay(c, seconds=0.0),
+        lambda c: RunOnce(c),
+        lambda c: KeepRunningUntilFailure(c),
+        lambda c: Precondition(c, equals=1),
+        lambda c: SubTree(c),
+    ],
+    ids=["Inverter", "ForceSuccess", "ForceFailure", "Retry", "Repeat", "Timeout", "Delay", "RunOnce",
+         "KeepRunningUntilFailure", "Precondition", "SubTree"],
+)
+def test_every_decorator_halts_its_running_child_once_and_restarts(make_tree, build):
+    child = sc("c", "RUNNING")
+    tree = make_tree(build(child))
+    tree.blackboard["value"] = 1
+    assert tree.tick() is R and child.status is R
+    tree.halt()
+    assert (tree.status, child.status, child.halt_count) == (IDLE, IDLE, 1)
+    tree.halt()
+    assert child.halt_count == 1
+    assert tree.tick() is R and child.tick_count == 2
