@@ -11,6 +11,7 @@ start plus the clock's offset, so ROS tools show real dates and `soma logs` show
 
 from __future__ import annotations
 
+import atexit
 import logging
 import threading
 import time
@@ -152,6 +153,8 @@ class RunLogger:
         self._stop_timer = threading.Event()
         self._timer = threading.Thread(target=self._flush_loop, name="run-log-flush", daemon=True)
         self._timer.start()
+        # A script that never closes its log still gets a finished file when the interpreter exits normally.
+        atexit.register(self._finish_at_exit)
 
     # ---- context manager ----------------------------------------------------------------------------
 
@@ -321,9 +324,12 @@ class RunLogger:
         with self._lock:
             if self._finished:
                 return
+            atexit.unregister(self._finish_at_exit)
             self._stop_timer.set()
             if outcome is not None:
-                self._outcome, self._outcome_detail = outcome, detail
+                self._outcome = outcome
+            if detail:
+                self._outcome_detail = detail
             final = self._outcome or {"SUCCESS": "success", "FAILURE": "failure"}.get(
                 self._last_root_status or "", "stopped")
             end_time = self._now(None)
@@ -339,6 +345,9 @@ class RunLogger:
             self._timer.join(timeout=2.0)
 
     # ---- internals ----------------------------------------------------------------------------------
+
+    def _finish_at_exit(self) -> None:
+        self.finish(detail=self._outcome_detail or "the process exited without closing the log")
 
     def _ns(self, time_s: float) -> int:
         return self._start_ns + max(0, round((time_s - self._clock_start) * 1e9))

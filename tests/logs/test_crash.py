@@ -126,3 +126,14 @@ def test_recover_rejects_non_mcap_and_same_output(tmp_path: Path) -> None:
         recover(junk, junk)
     with pytest.raises(LogFileError, match="no such file"):
         recover(tmp_path / "missing.mcap", tmp_path / "out.mcap")
+
+
+def test_a_log_never_closed_is_finished_at_interpreter_exit(tmp_path: Path) -> None:
+    path = tmp_path / "forgot.mcap"
+    code = ("import sys; from logs.writer import open_run_log; log = open_run_log(sys.argv[1], 'forgot'); "
+            "log.log_console('INFO', 'bye', time_s=0.5)")
+    subprocess.run([sys.executable, "-c", code, str(path)], check=True, cwd=REPO,
+                   env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=60)
+    with open_log(path) as run:
+        assert run.outcome == ("stopped", "the process exited without closing the log")
+        assert run.count("/rosout") == 1

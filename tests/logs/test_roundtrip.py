@@ -108,10 +108,13 @@ def test_images_and_cloud_keep_their_content(tmp_path: Path) -> None:
     with open_run_log(path, "img", {"image_format": "png"}) as log:
         assert log.log_camera(0.0, rgb, depth, D435I.intrinsics)
         assert not log.log_camera(0.5, rgb, depth, D435I.intrinsics)  # throttled at 1 Hz
+        assert log.log_camera(1.0, rgb, depth, D435I.intrinsics)  # colour again, depth only every 5 s
         assert log.log_map(0.0, cloud)
+    with open_log(path) as run:
+        assert run.count("/camera/color/image_raw/compressed") == 2 and run.count("/camera/depth/image_raw") == 1
     with AnyReader([path]) as reader:
         msgs = {c.topic: reader.deserialize(raw, c.msgtype) for c, _t, raw in reader.messages()}
-    import cv2
+    import cv2  # noqa: PLC0415 - only this test decodes images
 
     png = cv2.imdecode(np.frombuffer(bytes(msgs["/camera/color/image_raw/compressed"].data), np.uint8),
                        cv2.IMREAD_COLOR)
