@@ -136,3 +136,45 @@ def test_ctrl_c_halts_and_exits_130(tmp_path):
     assert "interrupted; the tree was halted cleanly" in err
     assert "forever/work  RUNNING -> IDLE" in out or "Sequence/work  RUNNING -> IDLE" in out
     assert "RUNNING (interrupted)" in out
+
+
+class FakeReport:
+    def __init__(self, success, stopped_by):
+        self.success, self.stopped_by = success, stopped_by
+
+    def summary(self):
+        return f"wired: {'SUCCESS' if self.success else 'FAILURE'} ({self.stopped_by})"
+
+
+class FakeWiring:
+    """Stands in for trees.wiring: missions with a driver: section are run by it."""
+
+    def __init__(self, report):
+        self.report = report
+        self.calls = []
+
+    def is_wired_mission(self, path):
+        return "driver" in Path(path).read_text()
+
+    def run_mission_file(self, path, **kw):
+        self.calls.append((path, kw))
+        return self.report
+
+
+@pytest.mark.parametrize(("success", "stopped_by", "code"), [(True, "finished", 0), (False, "finished", 1),
+                                                             (False, "interrupted", 130)])
+def test_missions_with_a_driver_section_go_to_the_wiring(tmp_path, capsys, monkeypatch, success, stopped_by, code):
+    fake = FakeWiring(FakeReport(success, stopped_by))
+    monkeypatch.setitem(sys.modules, "trees.wiring", fake)
+    mission = tmp_path / "wired.yaml"
+    mission.write_text("driver: {backend: sim}\ntree: AlwaysSuccess\n")
+    assert main(["run", str(mission), "--seed", "4", "--max-ticks", "9", "--print", "quiet"]) == code
+    assert fake.calls == [(str(mission), {"seed": 4, "progress": None, "max_ticks": 9, "timeout_s": None})]
+    assert capsys.readouterr().out.startswith("wired:")
+    assert main(["run", DEMO, "--print", "quiet"]) == 0  # a bare tree still runs here
+    assert len(fake.calls) == 1
+
+
+def test_seed_needs_a_wired_mission(capsys):
+    assert main(["run", DEMO, "--seed", "1"]) == 2
+    assert "--seed applies to missions with a 'driver:' section" in capsys.readouterr().err

@@ -45,30 +45,81 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
+def _wiring() -> Any:
+    """trees.wiring (which builds the simulated cell for missions with a `driver:` section), or None."""
+    try:
+        return importlib.import_module("trees.wiring")
+    except ModuleNotFoundError as exc:
+        if exc.name != "trees.wiring":
+            raise
+        return None
+
+
+def _run_wired(wiring: Any, args: argparse.Namespace) -> int:
+    """`soma run` of a mission with a `driver:` section: trees.wiring builds the cell and runs it."""
+    from trees.mission import MissionError
+
+    if args.substitute or args.clock or args.rate is not None:
+        return _error("run", "--substitute, --clock and --rate apply to bare trees; a mission with a "
+                             "'driver:' section sets them in its sections")
+    progress = None if args.print == "quiet" else sys.stdout
+    try:
+        report = wiring.run_mission_file(args.mission, seed=args.seed, progress=progress,
+                                         max_ticks=args.max_ticks, timeout_s=args.timeout)
+    except MissionError as exc:
+        return _error("run", str(exc))
+    print(report.summary())
+    if report.stopped_by == "interrupted":
+        print("soma run: interrupted; the tree was halted cleanly", file=sys.stderr)
+        return 130
+    return 0 if report.success else 1
+
+
+def _check_run_options(args: argparse.Namespace) -> str | None:
+    """The first problem with the numeric options of `soma run`, or None."""
+    if args.rate is not None and not 0 < args.rate <= 10_000:
+        return f"--rate must be in (0, 10000] Hz, got {args.rate}"
+    if args.max_ticks is not None and args.max_ticks < 1:
+        return f"--max-ticks must be >= 1, got {args.max_ticks}"
+    if args.timeout is not None and not args.timeout > 0:
+        return f"--timeout must be > 0 seconds, got {args.timeout}"
+    if not args.interval >= 0:
+        return f"--interval must be >= 0 seconds, got {args.interval}"
+    return None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Handler of `soma run`."""
+    problem = _check_run_options(args)
+    if problem is not None:
+        return _error("run", problem)
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        return _run_mission(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run_mission(args: argparse.Namespace) -> int:
+    """`soma run` after its options are checked, with SIGTERM turned into a clean interrupt."""
     from trees.console import ConsolePrinter, format_summary
     from trees.engine import NodeTickError
     from trees.mission import MissionError
     from trees.runner import make_clock, run
 
+    wiring = _wiring()
+    if wiring is not None and wiring.is_wired_mission(args.mission):
+        return _run_wired(wiring, args)
+    if args.seed is not None:
+        return _error("run", "--seed applies to missions with a 'driver:' section")
     try:
         mission = _load(args, args.mission)
     except MissionError as exc:
         return _error("run", str(exc))
-    if args.rate is not None and not 0 < args.rate <= 10_000:
-        return _error("run", f"--rate must be in (0, 10000] Hz, got {args.rate}")
-    if args.max_ticks is not None and args.max_ticks < 1:
-        return _error("run", f"--max-ticks must be >= 1, got {args.max_ticks}")
-    if args.timeout is not None and not args.timeout > 0:
-        return _error("run", f"--timeout must be > 0 seconds, got {args.timeout}")
-    if not args.interval >= 0:
-        return _error("run", f"--interval must be >= 0 seconds, got {args.interval}")
     printer = ConsolePrinter(
         mission.tree, mode=args.print, interval_s=args.interval, unicode=False if args.ascii else None
     )
     clock = make_clock(args.clock or mission.clock)
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         result = run(
             mission,
@@ -82,8 +133,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         location = mission.location_of(mission.tree.node(exc.path))
         print(f"soma run: {location}: {exc}", file=sys.stderr)
         return 1
-    finally:
-        signal.signal(signal.SIGTERM, previous)
     if args.print != "quiet":
         print(printer.render())
     print(format_summary(result, mission.tree, printer.change_count))
@@ -196,11 +245,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser(
         "run", help="run a mission until its tree finishes",
         description="Tick the mission's tree at its rate on a simulated (default) or wall clock until it "
-                    "finishes, times out or is stopped. Ctrl-C halts the tree cleanly. Exit code: 0 on "
-                    "SUCCESS, 1 on FAILURE or an exhausted budget, 2 on a bad mission, 130 if interrupted.",
+                    "finishes, times out or is stopped. A mission with a 'driver:' section is run on the "
+                    "simulated cell that trees.wiring builds. Ctrl-C halts the tree cleanly. Exit code: 0 "
+                    "on SUCCESS, 1 on FAILURE or an exhausted budget, 2 on a bad mission, 130 if interrupted.",
     )
     run.add_argument("mission", help="mission YAML file, e.g. trees/missions/demo.yaml")
     _add_substitute(run)
+    run.add_argument("--seed", type=int, help="episode seed (missions with a 'driver:' section)")
     run.add_argument("--clock", choices=("sim", "wall"), help="override the mission's clock kind")
     run.add_argument("--rate", type=float, metavar="HZ", help="override the mission's tick rate")
     run.add_argument("--max-ticks", type=int, metavar="N", help="stop (and halt) after N ticks")
