@@ -30,7 +30,7 @@ from world_model.robot.tooling import RG2  # noqa: E402
 TICK = 0.01  # s per runner tick
 APPROACH_HEIGHT = 0.06  # m above the grasp/place height
 LINE_SPEED = 0.15  # m/s for the vertical moves
-JOINT_SPEED_FRACTION = 0.35
+JOINT_SPEED_FRACTION = 0.5
 FINGER_CLEARANCE = 0.012  # m each side when opening before a grasp
 GRIP_FORCE = 15.0  # N, the law's target
 PLACE_CLEARANCE = 0.002  # m above the table when releasing

@@ -77,6 +77,14 @@ class JointTrajectory:
         w = (t - times[i - 1]) / (times[i] - times[i - 1])
         return (1.0 - w) * self.positions[i - 1] + w * self.positions[i]
 
+    def sample_velocity(self, t: float) -> np.ndarray:
+        """Joint velocities of the piecewise-linear path at time `t` (zero outside it)."""
+        times = self.times
+        if t <= times[0] or t >= times[-1]:
+            return np.zeros(self.positions.shape[1])
+        i = int(np.searchsorted(times, t, side="right"))
+        return (self.positions[i] - self.positions[i - 1]) / (times[i] - times[i - 1])
+
 
 # Maps a TCP pose (4x4, base frame) and a seed joint vector to joint positions, or None if unreachable.
 CartesianSolver = Callable[[np.ndarray, np.ndarray], "np.ndarray | None"]

@@ -107,7 +107,7 @@ def parse_entry(raw: Any, where: str = "fault") -> FaultSpec:
         if key not in raw:
             raise FaultPlanError(f"{where}: missing '{key}'")
     fault = raw["fault"]
-    if fault not in FAULT_KINDS:
+    if not isinstance(fault, str) or fault not in FAULT_KINDS:
         raise FaultPlanError(f"{where}: unknown fault {fault!r}; expected one of {', '.join(FAULT_KINDS)}")
     params = raw.get("params") or {}
     if not isinstance(params, Mapping):
@@ -117,7 +117,31 @@ def parse_entry(raw: Any, where: str = "fault") -> FaultSpec:
     if unknown:
         allowed = ", ".join(defaults) or "none"
         raise FaultPlanError(f"{where}: fault {fault!r} has no parameters {sorted(unknown)}; allowed: {allowed}")
+    for key, value in params.items():
+        _check_param(fault, key, value, defaults[key], where)
     return FaultSpec(_parse_when(raw["when"], where), fault, {**defaults, **params})
+
+
+def _check_param(fault: str, key: str, value: Any, default: Any, where: str) -> None:
+    def bad(expected: str) -> FaultPlanError:
+        return FaultPlanError(f"{where}: {fault} parameter '{key}' must be {expected}, got {value!r}")
+
+    is_number = isinstance(value, int | float) and not isinstance(value, bool)
+    if key == "piece":
+        if value is not None and not isinstance(value, str):
+            raise bad("a piece letter")
+    elif key == "pieces":
+        if value is not None and not (isinstance(value, list | tuple) and len(value) == 2
+                                      and all(isinstance(v, str) for v in value)):
+            raise bad("a list of two piece letters")
+    elif key == "message":
+        if not isinstance(value, str):
+            raise bad("a string")
+    elif key == "count":
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise bad("an integer >= 1")
+    elif isinstance(default, int | float) and (not is_number or value < 0):
+        raise bad("a number >= 0")
 
 
 @dataclass(frozen=True, slots=True)

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from drivers.interfaces import Arm, CartesianSolver, DriverError, IKError, JointTrajectory, MotionStatus
-from drivers.sim.m0609_model import JOINT_LIMITS, JOINT_NAMES, VELOCITY_LIMITS
+from drivers.sim.m0609_model import JOINT_LIMITS, JOINT_NAMES, VELOCITY_FEEDFORWARD, VELOCITY_LIMITS
 from drivers.sim.scene import TCP_SITE
 from drivers.sim.world import SimWorld
 
@@ -157,7 +157,7 @@ class SimArm(Arm):
             ctrl[self._act] = self._hold
             return
         elapsed = t - self._t0
-        ctrl[self._act] = traj.sample(elapsed)
+        ctrl[self._act] = traj.sample(elapsed) + VELOCITY_FEEDFORWARD * traj.sample_velocity(elapsed)
         if elapsed < traj.duration:
             return
         goal = traj.positions[-1]

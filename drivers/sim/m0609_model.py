@@ -57,6 +57,9 @@ VELOCITY_LIMITS = np.array([j.velocity for j in M0609_JOINTS])
 # for the harmonic drives; together with implicit damping it keeps a 2 ms step stable and tracking within 1 mrad.
 _KP = (6000.0, 6000.0, 4000.0, 1500.0, 1500.0, 1000.0)
 _KV = (400.0, 400.0, 250.0, 60.0, 60.0, 40.0)
+# A position servo's damping pulls toward zero speed; commanding q_d + (kv / kp) qd_d turns it into damping
+# toward the desired speed (velocity feed-forward), which removes the lag of a moving target.
+VELOCITY_FEEDFORWARD = np.array(_KV) / np.array(_KP)
 _ARMATURE = (0.6, 0.6, 0.3, 0.08, 0.08, 0.05)
 
 # Primitive shapes per link, in the link frame: (kind, fromto or None, size, collides).

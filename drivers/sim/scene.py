@@ -28,11 +28,18 @@ TCP_SITE = "tcp"
 GRIP_ACTUATOR = "act_grip"
 FINGER_JOINTS = ("finger_l", "finger_r")
 FINGER_GEOMS = ("pad_l", "pad_r")
+# Finger damping lives in the joints, not in the force-limited servo: MuJoCo's implicit integration keeps an
+# actuator's damping even while its force is clamped, which made the saturated fingers chatter.
+FINGER_DAMPING = 150.0  # N s/m per finger: about 0.08 m/s per finger at the law's 12.5 N
 
-# Contact bits: static (table, fixture) = 1, pieces = 2, moving robot parts = 4.
+# Contact bits: static (table, fixture) = 1, pieces = 2, moving robot parts = 4, finger pads = 8. Pads meet the
+# table through the bits and the pieces only through explicit pairs (below).
 _STATIC = 'contype="1" conaffinity="0"'
 _PIECE = 'contype="2" conaffinity="7"'
-_FINGER = 'contype="4" conaffinity="1"'
+_FINGER = 'contype="8" conaffinity="1"'
+# Pad-piece contacts: the piece's friction, but a stiffer, critically damped contact (4 ms) than the pieces'
+# 10 ms: the tangential compliance of a soft contact let a held piece creep ~3 mm per transfer, 0.7 mm now.
+PAD_SOLREF = (0.004, 1.0)
 _ROBOT = (4, 0)
 
 
@@ -61,7 +68,7 @@ def _gripper_mjcf() -> str:
     for name, axis, sign in (("l", "1 0 0", 1.0), ("r", "-1 0 0", -1.0)):
         finger.append(
             f'<body name="finger_{name}_body" gravcomp="1">'
-            f'<joint name="finger_{name}" type="slide" axis="{axis}" range="0 {RG2.stroke_max / 2}" damping="2"/>'
+            f'<joint name="finger_{name}" type="slide" axis="{axis}" range="0 {RG2.stroke_max / 2}" damping="{FINGER_DAMPING}"/>'
             f'<geom name="pad_{name}" type="box" pos="{sign * fx / 2} 0 {zc}" size="{fx / 2} {fy / 2} {fz / 2}" '
             f'mass="0.05" rgba="0.25 0.25 0.25 1" {_FINGER}/>'
             f'<geom name="link_{name}" type="box" pos="{sign * fx / 2} 0 {link_z}" size="{fx / 2 * 0.8} {fy / 2 * 0.8} '
@@ -147,6 +154,17 @@ def _pieces_mjcf(params: DomainParams, poses: dict[str, PiecePose]) -> str:
     return "".join(parts)
 
 
+def _pad_pairs_mjcf(params: DomainParams) -> str:
+    pairs = []
+    for piece in PIECES:
+        f = params.pieces[piece.letter].friction
+        for k in range(len(piece.cells)):
+            for pad in FINGER_GEOMS:
+                pairs.append(f'<pair geom1="{pad}" geom2="piece_{piece.letter}_{k}" condim="3" '
+                             f'friction="{f} {f} 0.005 0.0001 0.0001" solref="{_f(PAD_SOLREF)}"/>')
+    return "".join(pairs)
+
+
 def build_scene_xml(layout: CellLayout, params: DomainParams, poses: dict[str, PiecePose]) -> str:
     """The whole cell as one MJCF string for an episode's parameters and initial piece poses."""
     intr = D435I.intrinsics
@@ -180,11 +198,12 @@ def build_scene_xml(layout: CellLayout, params: DomainParams, poses: dict[str, P
   </equality>
   <actuator>
     {arm_actuators_mjcf()}
-    <position name="{GRIP_ACTUATOR}" tendon="grip_width" kp="5000" kv="100" ctrlrange="0 {RG2.stroke_max}"
+    <position name="{GRIP_ACTUATOR}" tendon="grip_width" kp="5000" ctrlrange="0 {RG2.stroke_max}"
               forcerange="-{RG2.force_max} {RG2.force_max}"/>
   </actuator>
   <contact>
     <exclude body1="base_link" body2="link_1"/>
+    {_pad_pairs_mjcf(params)}
   </contact>
 </mujoco>
 """
