@@ -178,3 +178,11 @@ def test_missions_with_a_driver_section_go_to_the_wiring(tmp_path, capsys, monke
 def test_seed_needs_a_wired_mission(capsys):
     assert main(["run", DEMO, "--seed", "1"]) == 2
     assert "--seed applies to missions with a 'driver:' section" in capsys.readouterr().err
+
+
+def test_registering_the_commands_imports_nothing_heavy():
+    code = ("import argparse, sys, trees.cli.mission_commands as m; "
+            "m.register(argparse.ArgumentParser().add_subparsers()); "
+            "print(sorted(n for n in sys.modules if n.startswith(('trees.engine', 'trees.mission', 'yaml', 'skills'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

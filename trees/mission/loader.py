@@ -313,11 +313,10 @@ class _Loader:
         except ParamError as exc:
             raise MissionError(loc, f"{type_name}: {exc}", exc.found, exc.expected) from None
 
-    def child_specs(self, header: _Header, node_type: NodeType | None, kind_of: type[Node] | None,
-                    ) -> tuple[list[Any], list[Location]]:
+    def child_specs(self, header: _Header, kind_of: type[Node]) -> tuple[list[Any], list[Location]]:
         fields = header.fields
         label = header.type_name
-        takes_children = kind_of is not None and issubclass(kind_of, ControlNode)
+        takes_children = issubclass(kind_of, ControlNode)
         if not takes_children:
             for key in ("children", "child"):
                 if key in fields:
@@ -376,7 +375,7 @@ class _Loader:
     def build_node(self, header: _Header, node_type: NodeType, name: str, path: str, ctx: _Context) -> Node:
         params = self.check_fields(header, node_type)
         remap = self.check_remap(header, node_type, node_type.cls.free_remap)
-        specs, locs = self.child_specs(header, node_type, node_type.cls)
+        specs, locs = self.child_specs(header, node_type.cls)
         children = self.build_children(specs, locs, path, ctx.deeper())
         node = self.construct(node_type, header, name, params, remap, children, header.loc)
         self.record_remap_locations(node, header)
@@ -444,7 +443,7 @@ class _Loader:
         children: list[Node] = []
         if issubclass(replacement.cls, ControlNode):
             source_cls = original.cls if original is not None else SubTree
-            specs, locs = self.child_specs(header, original, source_cls)
+            specs, locs = self.child_specs(header, source_cls)
             children = self.build_children(specs, locs, path, ctx.deeper())
         params = {}
         schema = {p.name: p for p in replacement.params}
