@@ -43,7 +43,7 @@ class ConsolePrinter:
         self.is_tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.color = self.is_tty if color is None else color
         self.structure = tree.structure()
-        self.statuses: dict[int, Status] = {info.id: Status.IDLE for info in self.structure}
+        self.statuses: dict[int, Status] = tree.statuses()
         self.change_count = 0
         self.frames = 0
         self._dirty = False
