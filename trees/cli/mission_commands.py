@@ -55,6 +55,17 @@ def _wiring() -> Any:
         return None
 
 
+def _has_driver_section(path: str) -> bool:
+    """Whether the file parses as a mapping with a `driver:` key (bad files are reported later)."""
+    from trees.mission import MissionError, parse_yaml
+
+    try:
+        data = parse_yaml(Path(path).read_text(encoding="utf-8"), path)
+    except (OSError, UnicodeDecodeError, MissionError):
+        return False
+    return isinstance(data, dict) and "driver" in data
+
+
 def _run_wired(wiring: Any, args: argparse.Namespace) -> int:
     """`soma run` of a mission with a `driver:` section: trees.wiring builds the cell and runs it."""
     from trees.mission import MissionError
@@ -107,7 +118,7 @@ def _run_mission(args: argparse.Namespace) -> int:
     from trees.mission import MissionError
     from trees.runner import make_clock, run
 
-    wiring = _wiring()
+    wiring = _wiring() if _has_driver_section(args.mission) else None
     if wiring is not None and wiring.is_wired_mission(args.mission):
         return _run_wired(wiring, args)
     if args.seed is not None:
