@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from drivers.clock import SimClock
 from trees.engine import REGISTRY, NodeTickError, Port, Status, SyncAction
-from trees.mission import MissionError, load_mission_text
+from trees.mission import MissionError, load_mission_text, parse_substitutions, parse_yaml
 
 
 class Produce(SyncAction):
@@ -185,3 +185,41 @@ def test_alias_bomb_and_deep_nesting_are_mission_errors():
     ) + "tree: AlwaysSuccess\n"
     for text in (bomb, "tree: " + "[" * 1200, "tree:\n" + "".join("  " * i + "- Inverter:\n" for i in range(1, 300))):
         loads_or_mission_error(text)
+
+
+RULES_SEED = """\
+substitutions:
+  - name: "grasp*"
+    scripted: [RUNNING, FAILURE]
+    after: repeat
+  - type: Delay
+    node: ForceSuccess
+    params: {}
+  - path: "demo/look/*"
+    node: Scripted
+    params: {statuses: [SUCCESS], writes: {out: 1}}
+"""
+
+
+@st.composite
+def rule_mutations(draw):
+    lines = RULES_SEED.split("\n")
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.integers(0, len(lines) - 1))
+        col = draw(st.integers(0, len(lines[i])))
+        lines[i] = lines[i][:col] + draw(st.sampled_from(PALETTE) | st.text(max_size=3)) + lines[i][col + 1:]
+    return "\n".join(lines)
+
+
+@given(rule_mutations())
+def test_mutated_substitution_rules_only_raise_mission_error(text):
+    demo = SEEDS[0]
+    try:
+        rules = parse_substitutions(parse_yaml(text, "rules.yaml"), "rules.yaml")
+    except MissionError as exc:
+        assert str(exc).startswith("rules.yaml") and "\n" not in str(exc)
+        return
+    try:
+        load_mission_text(demo, file="fuzz.yaml", registry=REG, substitutions=rules)
+    except MissionError as exc:
+        assert "\n" not in str(exc)
