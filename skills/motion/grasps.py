@@ -3,7 +3,8 @@
 A piece is a set of unit cubes. Its rotation on the table is one of the 24 cube rotations; the 4 that differ
 by a turn about the vertical share a *rest class* (which face points down). A class is stable when the centre
 of mass (the mean of the cube centres) lies inside the support polygon of the bottom cubes by a margin.
-Grasps close along the world x or y axis on the two outer faces of one row of cubes in one layer; every part of
+Grasps close along the world x or y axis on the two outer faces of one row of cubes in one layer (pads centred
+on the layer, or raised for the bottom layer to clear the fixture); every part of
 the gripper (fingers, housing, camera) is an axis-aligned box for these 90-degree yaws, so clearance is exact
 interval arithmetic, much faster than building fcl objects (the action mask asks thousands of times).
 """
@@ -17,6 +18,7 @@ from functools import cache
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from world_model.cell_layout import DEFAULT_LAYOUT
 from world_model.puzzle.pieces import piece_by_name
 from world_model.puzzle.rotations import ROTATIONS, normalize, rotate
 from world_model.robot.posx import rot_x, rot_z
@@ -28,6 +30,9 @@ STABILITY_MARGIN = 0.05  # cube units (1.25 mm): the centre of mass must be this
 RELEASE_GAP = 0.010  # m per side: how far the fingers open beyond the piece to approach and release
 CELL_SLACK = 0.0005  # m: cubes are shrunk by this so that exact face contact (the pads) is not a collision
 TABLE_CLEARANCE = 0.001  # m: no gripper part may come closer to the table than this
+# Bottom-layer grasps also come raised so the fingertips pass over the 10 mm fixture; the pads then still
+# cover 14 of the cube's 25 mm.
+RAISED_PAD_LIFT = DEFAULT_LAYOUT.fixture_height + TABLE_CLEARANCE - (CUBE - RG2.pad_length) / 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,11 +159,12 @@ def top_down_grasps(cells: tuple[Cell, ...]) -> tuple[Grasp, ...]:
             width = (a1 - a0) * CUBE
             if width > max_width:
                 continue
-            tcp = [0.0, 0.0, layer + 0.5]
-            tcp[axis] = (a0 + a1) / 2.0
-            tcp[other] = row + 0.5
-            for yaw in ((0.0, math.pi) if axis == 0 else (math.pi / 2, -math.pi / 2)):
-                grasp = Grasp(axis, yaw, (tcp[0], tcp[1], tcp[2]), width)
-                if _grasp_clear(cells, grasp):
-                    grasps.append(grasp)
+            for lift in ((0.0, RAISED_PAD_LIFT / CUBE) if layer == 0 else (0.0,)):
+                tcp = [0.0, 0.0, layer + 0.5 + lift]
+                tcp[axis] = (a0 + a1) / 2.0
+                tcp[other] = row + 0.5
+                for yaw in ((0.0, math.pi) if axis == 0 else (math.pi / 2, -math.pi / 2)):
+                    grasp = Grasp(axis, yaw, (tcp[0], tcp[1], tcp[2]), width)
+                    if _grasp_clear(cells, grasp):
+                        grasps.append(grasp)
     return tuple(grasps)

@@ -5,7 +5,7 @@ Carrying a piece top-down only turns it about the vertical, so the piece can be 
 orientation iff its rest class (which face points down) is the target's. A tilted place turns it by +-90 deg
 about the grasp's closing axis: the hand tilts until the tool z is horizontal and sets the piece down on the
 regrasp area, where it lands in another class. The edge exists when that class is stable and the tilted
-gripper clears the table (see MAX_RELEASE_DROP); each edge costs one regrasp.
+gripper and wrist clear the table (see MAX_RELEASE_DROP); each edge costs one regrasp.
 """
 
 from __future__ import annotations
@@ -33,10 +33,11 @@ from world_model.puzzle.rotations import ROTATIONS, normalize, orientations, rot
 from world_model.robot.posx import rot_x, rot_y
 
 RestClass = tuple[int, int, int]
-# The tilted RG2 housing is 36 mm deep: released exactly on the table it would reach 5.5 mm below the top of
-# a bottom-layer grasp. Releasing the piece up to 7 mm above the table (it settles onto its new face) is
-# the choice taken; a real cell would tilt 80-85 deg instead of 90, which lifts the housing the same way.
-MAX_RELEASE_DROP = 0.007
+# With the tool horizontal, the wrist (the link_5 cylinder reaches 55 mm from the tool axis, see the URDF)
+# hangs below the TCP, so a piece grasped low is released above the table and drops onto its new face: up
+# to 50 mm, the choice taken (the alternative, a raised regrasp pedestal, is not in the cell).
+WRIST_RADIUS = 0.058
+MAX_RELEASE_DROP = 0.050
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,12 +91,13 @@ def tilted_places(letter: str, rotation_index: int) -> list[TiltedPlace]:
             place_tcp = tcp_rot - (new_shift + offset)
             tool = turn.astype(float) @ grasp.tool_rotation()
             boxes = world_boxes(tool_boxes(grasp.width), tool, place_tcp * CUBE)
-            drop = max(0.0, TABLE_CLEARANCE - float(boxes[:, 0, 2].min()))
+            lowest = min(float(boxes[:, 0, 2].min()), place_tcp[2] * CUBE - WRIST_RADIUS)
+            drop = max(0.0, TABLE_CLEARANCE - lowest)
             if drop > MAX_RELEASE_DROP:
                 continue
             place_tcp = place_tcp + np.array([0.0, 0.0, drop / CUBE])
             found.append(TiltedPlace(rotation_index, grasp, angle, index, tuple(place_tcp), tool, drop))
-    return found
+    return sorted(found, key=lambda p: p.drop)
 
 
 def _down(rotation: np.ndarray) -> RestClass:

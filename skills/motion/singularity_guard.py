@@ -10,6 +10,10 @@ world_model.robot.posx and is not a property of the arm):
 - joint-limit proximity: distance of each joint to its software limit.
 When the guard fires on a candidate, the planner tries, in this order: another IK branch, a split of the
 rotation through an intermediate waypoint, a regrasp; each decision carries the reason.
+
+Where it applies: every sample of a straight Cartesian move, and the end points of joint moves. The inside of
+a joint-interpolated move may pass a singular set (that is how the arm changes IK branch; joint interpolation
+is well defined there and the controller does no Cartesian control) but never a joint limit.
 """
 
 from __future__ import annotations
@@ -125,6 +129,15 @@ def violations(qs: np.ndarray, limits: JointLimits, config: GuardConfig = GuardC
         k = first(m["limit_deg"] < config.limit_min_deg)
         joint = int(np.argmin(np.minimum(qs[k] - limits.soft_lower, limits.soft_upper - qs[k]))) + 1
         found.append(f"joint limit: J{joint} {m['limit_deg'][k]:.1f} deg from its software limit at sample {k}")
+    return found
+
+
+def joint_move_violations(qs: np.ndarray, limits: JointLimits, config: GuardConfig = GuardConfig()) -> list[str]:
+    """The guard on a joint-interpolated move: full checks at its end points, joint limits in between."""
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    found = violations(qs[[0, -1]], limits, config)
+    found = [r for r in found if "between samples" not in r]
+    found += [r for r in violations(qs, limits, config) if r.startswith("joint limit") and r not in found]
     return found
 
 

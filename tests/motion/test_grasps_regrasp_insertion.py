@@ -103,7 +103,7 @@ def test_tilted_place_turns_the_piece_90_degrees_about_the_closing_axis():
             axis[place.grasp.axis] = 1.0
             np.testing.assert_allclose(turn @ axis, axis)  # the closing axis is the turn's axis
             assert abs(np.trace(turn) - 1.0) < 1e-9  # a 90 deg turn
-            assert 0.0 <= place.drop <= 0.007
+            assert 0.0 <= place.drop <= 0.050
             # The pads still hold the same faces: the TCP lies in the new cells' bounding box.
             cells = np.asarray(rest_cells(letter, place.new_rotation))
             assert np.all(np.asarray(place.place_tcp) >= cells.min(axis=0)) and np.all(
@@ -137,10 +137,13 @@ def test_placed_cube_beside_the_contact_face_blocks_that_grasp_only():
     assert set(far) == set(free)
 
 
-def test_fixture_blocks_bottom_layer_fingers_on_its_side_but_not_one_layer_up():
+def test_fixture_blocks_centred_bottom_layer_fingers_but_not_raised_ones_or_one_layer_up():
     p0 = _placement("V", [(0, 0, 0), (1, 0, 0), (0, 1, 0)])
     grasps0 = insertion_grasps("V", p0.orientation, p0.anchor, [])
-    assert not any(g.axis == 0 and g.tcp[1] == 0.5 for g in grasps0)  # left finger would be in the fixture
+    row0 = [g for g in grasps0 if g.axis == 0 and g.tcp[1] == 0.5]
+    assert row0 and all(g.tcp[2] > 0.5 for g in row0)  # only raised pads: centred ones hit the fixture
+    tip = min(g.tcp[2] for g in row0) * CUBE - RG2.pad_length / 2
+    assert tip > DEFAULT_LAYOUT.fixture_height
     p1 = _placement("V", [(0, 0, 1), (1, 0, 1), (0, 1, 1)])
     below = [(x, y, 0) for x in range(3) for y in range(3)]
     grasps1 = insertion_grasps("V", p1.orientation, p1.anchor, below)

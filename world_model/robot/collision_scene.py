@@ -279,37 +279,54 @@ class CollisionScene:
         joints = frames[self._joint_frame_rows]
         points = frames[self._joint_frame_rows[1:] + [len(frames) - 1], :3, 3]
         reach = 0.12 + 0.09  # the largest primitive's half diagonal plus a held piece's reach beyond the TCP
-        rel = points[None, :, :] - joints[:, None, :3, 3]
-        along = np.einsum("ijk,ik->ij", rel, joints[:, :3, 2])
-        radial2 = np.einsum("ijk,ijk->ij", rel, rel) - along * along
-        radial2[self._upper_tri] = 0.0  # points before joint i do not move with it
-        return np.sqrt(np.maximum(radial2.max(axis=1), 0.0)) + reach
+        # Distance to the joint's origin bounds the distance to its axis; cheaper, slightly conservative.
+        distance = np.linalg.norm(points[None, :, :] - joints[:, None, :3, 3], axis=2)
+        distance[self._upper_tri] = 0.0  # points before joint i do not move with it
+        return distance.max(axis=1) + reach
 
     def check_joint_path(self, waypoints, finger_half_opening: float = 0.0, ignore_groups: tuple[str, ...] = (),
                          max_step: float = math.radians(1.0)) -> PathCheck:
-        """Check a joint path (piecewise linear between waypoints) at <= `max_step` rad per joint, skipping
-        intervals the clearance bound certifies free (no point can move farther than the clearance there)."""
-        qs = [np.asarray(w, dtype=float) for w in waypoints]
+        """Check a joint path (piecewise linear through the waypoints) for collisions.
+
+        Sound and coarse to fine: from each checked configuration the path advances as far as the clearance
+        bound certifies (no point of the arm can travel farther than the clearance), but at least `max_step`
+        rad of joint motion (1 deg); so where the arm is close to something it is sampled at <= 1 deg and
+        where it is far it jumps, and every waypoint's segment is covered.
+        """
+        qs = np.array([np.asarray(w, dtype=float) for w in waypoints])
+        deltas = np.diff(qs, axis=0)
+        spans = np.max(np.abs(deltas), axis=1) if len(qs) > 1 else np.zeros(0)
         checks = 0
-        for k in range(len(qs) - 1):
-            qa, qb = qs[k], qs[k + 1]
-            delta = qb - qa
-            span = float(np.max(np.abs(delta)))
-            s = 0.0
-            while True:
-                q = qa + s * delta
-                contacts, bound, _ = self.inspect(q, finger_half_opening, ignore_groups)
-                checks += 1
-                if contacts:
-                    return PathCheck(False, tuple(contacts), k, checks)
-                if s >= 1.0:
+        segment, s = 0, 0.0  # position on the polyline: segment index and fraction within it
+        while True:
+            q = qs[segment] + s * deltas[segment] if segment < len(deltas) else qs[-1]
+            contacts, bound, _ = self.inspect(q, finger_half_opening, ignore_groups)
+            checks += 1
+            if contacts:
+                return PathCheck(False, tuple(contacts), segment, checks)
+            if segment >= len(deltas):
+                return PathCheck(True, (), None, checks)
+            env_budget, self_budget = 0.9 * self._last_env_bound, 0.9 * self._last_self_bound
+            radii = self._sweep_radii() + max(bound, 0.0)
+            joint_budget = max_step  # the minimum advance, in rad of the fastest joint
+            while segment < len(deltas):
+                delta, span = deltas[segment], spans[segment]
+                if span == 0.0:
+                    segment, s = segment + 1, 0.0
+                    continue
+                travel = np.abs(delta) * radii
+                per_env, per_self = float(travel.sum()), float(travel[1:].sum())
+                room = 1.0 - s
+                by_bound = min(env_budget / per_env if per_env > 0 else math.inf,
+                               self_budget / per_self if per_self > 0 else math.inf)
+                by_step = joint_budget / span
+                advance = min(room, max(by_bound, by_step))
+                if advance < room:
+                    s += advance
                     break
-                fine = max_step / span if span > 0 else 1.0
-                if bound > 0.0 and span > 0:
-                    radii = self._sweep_radii() + bound
-                    travel = np.abs(delta) * radii  # per joint, point travel per unit of s (upper bound)
-                    step_env = self._last_env_bound / max(float(travel.sum()), 1e-12)
-                    step_self = self._last_self_bound / max(float(travel[1:].sum()), 1e-12)
-                    fine = max(fine, 0.9 * min(step_env, step_self))
-                s = min(1.0, s + fine)
-        return PathCheck(True, (), None, checks)
+                env_budget -= room * per_env
+                self_budget -= room * per_self
+                joint_budget -= room * span
+                segment, s = segment + 1, 0.0
+                if env_budget <= 0 and self_budget <= 0 and joint_budget <= 0:
+                    break

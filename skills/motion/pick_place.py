@@ -1,0 +1,457 @@
+"""The pick-and-place planner: from a piece lying on the table to its target placement, with the regrasps
+the target orientation needs, every motion checked by the singularity guard and the collision scene.
+
+Steps of one transfer: joint move to above the pick, straight descent, close, straight lift, joint move to
+above the place, straight descent, open, straight retreat. A plan is a list of transfers (regrasps first,
+then the insertion). The guarded planner tries, per key pose, every IK branch (nearest first), splits a
+joint move through an intermediate waypoint when every direct one fails, and falls back to sequences with
+more regrasps when a shorter one cannot be executed. `plan_naive` is the baseline: first IK solution, no
+guard, no collision checks, no regrasp, first grasp, hardware limits only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from skills.motion.cartesian import straight_line
+from skills.motion.grasps import CUBE, RELEASE_GAP, Grasp, rest_cells, top_down_grasps
+from skills.motion.insertion import insertion_grasps
+from skills.motion.regrasp import regrasp_sequences, target_classes, tilted_places
+from skills.motion.singularity_guard import (
+    GuardAction,
+    GuardConfig,
+    GuardDecision,
+    joint_move_violations,
+    violations,
+)
+from skills.motion.trajectory import JointTrajectory, time_parameterize
+from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
+from world_model.puzzle.pieces import piece_by_name
+from world_model.puzzle.rotations import ROTATIONS, normalize, orientations, rotate
+from world_model.robot.collision_scene import CollisionScene
+from world_model.robot.kinematics import M0609Kinematics, solution_space
+from world_model.robot.posx import rot_z
+
+Cell = tuple[int, int, int]
+APPROACH = 0.08  # m above a pick or place pose where straight moves start and end
+LINE_SPEED_SCALE = 0.3  # straight moves near the pieces run at 30 % of the joint limits
+SPLIT_LIFT = 0.10  # m: an intermediate waypoint is raised this much above the midpoint of a joint move
+
+
+@dataclass(frozen=True, slots=True)
+class PieceOnTable:
+    """A piece lying on the table: its rotation (index into ROTATIONS), where the corner of its rest cells'
+    bounding box lies (x, y in m), and a yaw about the vertical through that corner (rad)."""
+
+    letter: str
+    rotation: int
+    position: tuple[float, float]
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class PickPlaceTask:
+    """Move `piece` into `target` (a Placement) with `placed_cells` already built, starting at `start_q`."""
+
+    piece: PieceOnTable
+    target: object
+    placed_cells: tuple[Cell, ...]
+    start_q: np.ndarray
+    other_pieces: tuple[PieceOnTable, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class MotionSegment:
+    """One motion of the plan and what the gripper does after it ('close', 'open' or '')."""
+
+    label: str
+    kind: str  # 'joint' or 'line'
+    trajectory: JointTrajectory
+    gripper_after: str = ""
+    finger_half_opening: float = 0.0
+    holding: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Transfer:
+    """One pick and one place: TCP poses (4x4), the grasp width, and whether the place is the insertion."""
+
+    pick_pose: np.ndarray
+    place_pose: np.ndarray
+    width: float
+    insertion: bool
+    tcp_in_piece: np.ndarray
+
+
+@dataclass
+class PickPlacePlan:
+    """A complete plan the Place skill executes, or why there is none."""
+
+    ok: bool
+    reason: str = ""
+    transfers: list[Transfer] = field(default_factory=list)
+    segments: list[MotionSegment] = field(default_factory=list)
+    regrasps: int = 0
+    decisions: list[GuardDecision] = field(default_factory=list)
+    planning_time: float = 0.0
+
+    def joint_path_length(self) -> float:
+        """Total joint-space path length (rad) over all segments."""
+        return float(sum(s.trajectory.path_length() for s in self.segments))
+
+
+# --- piece frames -------------------------------------------------------------------------------------
+def _rest_offset(rotation: np.ndarray, letter: str) -> np.ndarray:
+    """Cube units between the rotated reference frame and the normalised cells' frame."""
+    cells = np.asarray(piece_by_name(letter).cells) @ rotation.T
+    return cells.min(axis=0) + np.minimum(rotation, 0).sum(axis=1)
+
+
+def piece_pose_on_table(piece: PieceOnTable, layout: CellLayout = DEFAULT_LAYOUT) -> np.ndarray:
+    """World pose of the piece's reference frame (metres) for a piece lying on the table."""
+    rotation = ROTATIONS[piece.rotation].astype(float)
+    yaw = rot_z(piece.yaw)
+    pose = np.eye(4)
+    pose[:3, :3] = yaw @ rotation
+    corner = np.array([piece.position[0], piece.position[1], layout.table_height])
+    pose[:3, 3] = corner - yaw @ (_rest_offset(rotation, piece.letter) * CUBE)
+    return pose
+
+
+def piece_pose_at_target(letter: str, rotation_index: int, anchor: Cell, layout: CellLayout = DEFAULT_LAYOUT):
+    """World pose of the piece's reference frame when it fills its placement's cells with this rotation."""
+    rotation = ROTATIONS[rotation_index].astype(float)
+    pose = np.eye(4)
+    pose[:3, :3] = rotation
+    origin = np.asarray(layout.assembly_origin) + np.array([0.0, 0.0, layout.table_height])
+    pose[:3, 3] = origin + (np.asarray(anchor, float) - _rest_offset(rotation, letter)) * CUBE
+    return pose
+
+
+def _tcp_in_piece(letter: str, rotation_index: int, tcp_cells, tool_rotation: np.ndarray) -> np.ndarray:
+    """TCP pose in the piece's reference frame from a TCP given in a rest (or target-shape) cell frame."""
+    rotation = ROTATIONS[rotation_index].astype(float)
+    frame = np.eye(4)
+    frame[:3, :3] = rotation
+    frame[:3, 3] = -_rest_offset(rotation, letter) * CUBE
+    tcp = np.eye(4)
+    tcp[:3, :3] = tool_rotation
+    tcp[:3, 3] = np.asarray(tcp_cells, float) * CUBE
+    return np.linalg.inv(frame) @ tcp
+
+
+def cube_centers_in(frame_from_piece: np.ndarray, letter: str) -> np.ndarray:
+    """The piece's cube centres expressed in some frame, given that frame's pose of the piece frame."""
+    centers = (np.asarray(piece_by_name(letter).cells, float) + 0.5) * CUBE
+    return centers @ frame_from_piece[:3, :3].T + frame_from_piece[:3, 3]
+
+
+def _lifted(pose: np.ndarray, height: float = APPROACH) -> np.ndarray:
+    out = pose.copy()
+    out[2, 3] += height
+    return out
+
+
+def _class_of(rotation_index: int) -> tuple[int, int, int]:
+    return tuple(int(v) for v in ROTATIONS[rotation_index].T @ np.array([0, 0, -1]))
+
+
+def target_rotations(letter: str, orientation: int) -> list[int]:
+    """Indices of the rotations that turn the piece into the target orientation's shape."""
+    cells = piece_by_name(letter).cells
+    shape = orientations(cells)[orientation]
+    return [i for i, r in enumerate(ROTATIONS) if normalize(rotate(cells, r)) == shape]
+
+
+# --- the planner ----------------------------------------------------------------------------------------
+class PickPlacePlanner:
+    """Plans pick-and-place tasks over the cell layout with the guard, regrasps and collision checks."""
+
+    def __init__(self, kinematics: M0609Kinematics | None = None, layout: CellLayout = DEFAULT_LAYOUT,
+                 guard: GuardConfig | None = None, regrasp_yaw: float = 0.0) -> None:
+        self.kin = kinematics or M0609Kinematics()
+        self.layout = layout
+        self.guard = guard or GuardConfig()
+        self.scene = CollisionScene(self.kin, layout)
+        self.regrasp_yaw = regrasp_yaw
+
+    # scene bookkeeping
+    def _set_scene(self, task: PickPlaceTask, table: dict[str, np.ndarray], held: np.ndarray | None) -> None:
+        s = self.layout.cube_size
+        origin = np.asarray(self.layout.assembly_origin) + np.array([0, 0, self.layout.table_height])
+        assembly = [origin + (np.asarray(c, float) + 0.5) * s for c in task.placed_cells]
+        self.scene.set_cell_contents(table, assembly)
+        self.scene.set_held(held)
+
+    def _segment_clear(self, path: np.ndarray, half: float, ignore: tuple[str, ...] = (),
+                       waypoints: np.ndarray | None = None) -> str:
+        """Why a path is unsafe ('' if it is not): the guard on the dense `path` (a straight move when
+        `waypoints` is None, else a joint move through them), then collisions along it."""
+        if waypoints is None:
+            reasons = violations(path, self.kin.limits, self.guard)
+        else:
+            reasons = joint_move_violations(path, self.kin.limits, self.guard)
+        if reasons:
+            return "; ".join(reasons)
+        check = self.scene.check_joint_path(path if waypoints is None else waypoints, half, ignore)
+        if not check.free:
+            c = check.contacts[0]
+            return f"collision: {c.part} with {c.other}"
+        return ""
+
+    def _joint_move(self, qa: np.ndarray, qb: np.ndarray, half: float, ignore=()) -> tuple[np.ndarray | None, str]:
+        """A clean joint path qa -> qb (direct or through one intermediate waypoint), or the reason it failed."""
+        n = max(2, int(math.ceil(np.max(np.abs(qb - qa)) / math.radians(1.0))) + 1)
+        direct = np.linspace(qa, qb, n)
+        why = self._segment_clear(direct, half, ignore, np.array([qa, qb]))
+        if not why:
+            return np.array([qa, qb]), ""
+        # Split: the Cartesian midpoint raised by SPLIT_LIFT, with the rotation halfway, on qa's branch.
+        pa, pb = self.kin.fk(qa), self.kin.fk(qb)
+        mid = np.eye(4)
+        mid[:3, 3] = (pa[:3, 3] + pb[:3, 3]) / 2 + np.array([0, 0, SPLIT_LIFT])
+        mid[:3, :3] = Slerp([0, 1], Rotation.from_matrix(np.stack([pa[:3, :3], pb[:3, :3]])))(0.5).as_matrix()
+        for sol in self.kin.ik(mid, reference_q=(qa + qb) / 2):
+            if sol.sol_space != solution_space(qa):
+                continue
+            q_mid = sol.q
+            na = max(2, int(math.ceil(np.max(np.abs(q_mid - qa)) / math.radians(1.0))) + 1)
+            nb = max(2, int(math.ceil(np.max(np.abs(qb - q_mid)) / math.radians(1.0))) + 1)
+            path = np.vstack([np.linspace(qa, q_mid, na), np.linspace(q_mid, qb, nb)[1:]])
+            if not self._segment_clear(path, half, ignore, np.array([qa, q_mid, qb])):
+                return np.array([qa, q_mid, qb]), f"split through an intermediate waypoint ({why})"
+        return None, why
+
+    def _reach(self, q_from: np.ndarray, pose: np.ndarray, half: float, ignore_descent=(),
+               decisions: list | None = None, label: str = "") -> tuple | None:
+        """Joint move to above `pose`, then the straight descent: (q_above, transit waypoints, descent joints)."""
+        above = _lifted(pose)
+        solutions = self.kin.ik(above, reference_q=q_from)
+        solutions.sort(key=lambda s: float(np.sum(np.abs(s.q - q_from))))
+        failures: dict[int, list[str]] = {}
+        for sol in solutions:
+            line = straight_line(self.kin, sol.q, pose)
+            if not line.ok:
+                failures[sol.sol_space] = [line.reason]
+                continue
+            why = self._segment_clear(line.joints, half, ignore_descent)
+            if why:
+                failures[sol.sol_space] = [f"descent: {why}"]
+                continue
+            transit, why = self._joint_move(q_from, sol.q, half)
+            if transit is None:
+                failures[sol.sol_space] = [f"transit: {why}"]
+                continue
+            if decisions is not None:
+                if failures:
+                    first = next(iter(failures))
+                    decisions.append(GuardDecision(GuardAction.OTHER_BRANCH, f"{label}: solution space {first}: "
+                                                   f"{failures[first][0]}; solution space {sol.sol_space} is clear"))
+                if why:
+                    decisions.append(GuardDecision(GuardAction.INTERMEDIATE_WAYPOINT, f"{label}: {why}"))
+            return sol.q, transit, line.joints
+        if decisions is not None:
+            detail = "; ".join(f"sol {b}: {r[0]}" for b, r in failures.items()) or "no IK solution"
+            decisions.append(GuardDecision(GuardAction.REGRASP, f"{label}: every branch fails ({detail})"))
+        return None
+
+    def _plan_transfer(self, task, q0, table, letter, pick, place, tcp_in_piece, width, piece_id, insertion,
+                       decisions, label):
+        """Segments of one transfer, or None. `table` maps piece ids to cube centres (the piece included)."""
+        half_open, half_closed = width / 2 + RELEASE_GAP, width / 2
+        held = cube_centers_in(np.linalg.inv(tcp_in_piece), letter)
+        key = (q0.tobytes(), pick.tobytes(), width)
+        if key not in self._pick_cache:  # several places are tried for one pick: plan the pick once
+            self._set_scene(task, table, None)
+            self._pick_cache[key] = self._reach(q0, pick, half_open, (), decisions, f"{label} pick")
+        reached = self._pick_cache[key]
+        if reached is None:
+            return None
+        q_above_pick, transit_a, descent_a = reached
+        rest = {k: v for k, v in table.items() if k != piece_id}
+        self._set_scene(task, rest, held)
+        lift = descent_a[::-1]
+        why = self._segment_clear(lift, half_closed)
+        if why:
+            decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} lift: {why}"))
+            return None
+        reached = self._reach(q_above_pick, place, half_closed, (), decisions, f"{label} place")
+        if reached is None:
+            return None
+        q_above_place, transit_b, descent_b = reached
+        released = place @ np.linalg.inv(tcp_in_piece)
+        self._set_scene(task, dict(rest, placed=cube_centers_in(released, letter)), None)
+        retreat = descent_b[::-1]
+        why = self._segment_clear(retreat, half_open)
+        if why:
+            decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} retreat: {why}"))
+            return None
+        lim = self.kin.limits
+
+        def line_trajectory(joints: np.ndarray) -> JointTrajectory:
+            # Every 4th 5 mm waypoint is plenty for the spline; the driver executes the line itself.
+            return time_parameterize(np.vstack([joints[:-1:4], joints[-1:]]), lim, LINE_SPEED_SCALE)
+
+        segments = [
+            MotionSegment(f"{label}: to above pick", "joint", time_parameterize(transit_a, lim), "", half_open),
+            MotionSegment(f"{label}: descend to pick", "line", line_trajectory(descent_a), "close", half_open),
+            MotionSegment(f"{label}: lift", "line", line_trajectory(lift), "", half_closed, True),
+            MotionSegment(f"{label}: to above place", "joint", time_parameterize(transit_b, lim), "", half_closed, True),
+            MotionSegment(f"{label}: descend to place", "line", line_trajectory(descent_b), "open",
+                          half_closed, True),
+            MotionSegment(f"{label}: retreat", "line", line_trajectory(retreat), "", half_open),
+        ]
+        return segments, retreat[-1], Transfer(pick, place, width, insertion, tcp_in_piece)
+
+    def plan(self, task: PickPlaceTask, max_regrasps: int = 2) -> PickPlacePlan:
+        """The guarded plan with the fewest regrasps that the arm can execute, or the reasons there is none."""
+        started = time.perf_counter()
+        self._pick_cache: dict = {}
+        letter = task.piece.letter
+        target = task.target
+        decisions: list[GuardDecision] = []
+        goals = target_classes(letter, target.orientation)
+        final_grasps = insertion_grasps(letter, target.orientation, tuple(target.anchor), task.placed_cells,
+                                        self.layout)
+        sequences = regrasp_sequences(letter, _class_of(task.piece.rotation), goals, max_regrasps)
+        if not final_grasps or not sequences:
+            why = "no grasp can insert it without touching placed cubes" if not final_grasps else \
+                "its target orientation cannot rest stably on the table"
+            return PickPlacePlan(False, why, planning_time=time.perf_counter() - started)
+        table0 = {f"other{i}": cube_centers_in(piece_pose_on_table(p, self.layout), p.letter)
+                  for i, p in enumerate(task.other_pieces)}
+        area = self.layout.regrasp
+        for sequence in sequences:
+            if len(sequence) > 1:
+                decisions.append(GuardDecision(GuardAction.REGRASP,
+                                               f"target class {sequence[-1]} needs {len(sequence) - 1} regrasp(s)"))
+            result = self._plan_sequence(task, sequence, final_grasps, table0, area, decisions)
+            if result is not None:
+                segments, transfers = result
+                return PickPlacePlan(True, "", transfers, segments, len(sequence) - 1, decisions,
+                                     time.perf_counter() - started)
+        last = decisions[-1].reason if decisions else "no sequence"
+        return PickPlacePlan(False, f"no executable plan ({last})", decisions=decisions,
+                             planning_time=time.perf_counter() - started)
+
+    def _plan_sequence(self, task, sequence, final_grasps, table0, area, decisions):
+        letter = task.piece.letter
+        piece = task.piece
+        q = np.asarray(task.start_q, float)
+        segments: list[MotionSegment] = []
+        transfers: list[Transfer] = []
+        for step, next_class in enumerate(sequence[1:], start=1):
+            placed = False
+            piece_pose = piece_pose_on_table(piece, self.layout)
+            for tilt in tilted_places(letter, piece.rotation):
+                if _class_of(tilt.new_rotation) != next_class:
+                    continue
+                tcp_in_piece = _tcp_in_piece(letter, piece.rotation, tilt.grasp.tcp, tilt.grasp.tool_rotation())
+                pick = piece_pose @ tcp_in_piece
+                table = dict(table0, piece=cube_centers_in(piece_pose, letter))
+                for yaw in self._regrasp_yaws(letter, tilt.new_rotation, tcp_in_piece):
+                    new_piece = PieceOnTable(letter, tilt.new_rotation,
+                                             self._regrasp_corner(letter, tilt.new_rotation, yaw), yaw)
+                    place = piece_pose_on_table(new_piece, self.layout) @ tcp_in_piece
+                    place[2, 3] += tilt.drop
+                    result = self._plan_transfer(task, q, table, letter, pick, place, tcp_in_piece,
+                                                 tilt.grasp.width, "piece", False, decisions, f"regrasp {step}")
+                    if result is None:
+                        continue
+                    segs, q, transfer = result
+                    segments += segs
+                    transfers.append(transfer)
+                    piece = new_piece
+                    placed = True
+                    break
+                if placed:
+                    break
+            if not placed:
+                return None
+        # The insertion: the final rest's grasps that insert cleanly, mapped through the target rotation.
+        piece_pose = piece_pose_on_table(piece, self.layout)
+        table = dict(table0, piece=cube_centers_in(piece_pose, letter))
+        for rotation_index in target_rotations(letter, task.target.orientation):
+            if _class_of(rotation_index) != sequence[-1]:
+                continue
+            target_pose = piece_pose_at_target(letter, rotation_index, task.target.anchor, self.layout)
+            # The insertion grasps are defined on the orientation's shape, whose frame is this rotation's.
+            for grasp in _by_preference(final_grasps):
+                tcp_in_piece = _tcp_in_piece(letter, rotation_index, grasp.tcp, grasp.tool_rotation())
+                pick = piece_pose @ tcp_in_piece
+                if pick[2, 2] > -0.999:
+                    continue
+                place = target_pose @ tcp_in_piece
+                result = self._plan_transfer(task, q, table, letter, pick, place, tcp_in_piece, grasp.width,
+                                             "piece", True, decisions, "insert")
+                if result is None:
+                    continue
+                segs, q, transfer = result
+                return segments + segs, transfers + [transfer]
+        return None
+
+    def _regrasp_corner(self, letter: str, rotation_index: int, yaw: float) -> tuple[float, float]:
+        """Where a piece set down on the regrasp area lies: its cells centred on the area, turned by yaw."""
+        cells = np.asarray(rest_cells(letter, rotation_index), float)
+        half = np.append((cells.max(axis=0)[:2] + 1) * CUBE / 2, 0.0)
+        cx, cy = self.layout.regrasp.center
+        corner = np.array([cx, cy, 0.0]) - rot_z(yaw) @ half
+        return (float(corner[0]), float(corner[1]))
+
+    def _regrasp_yaws(self, letter: str, rotation_index: int, tcp_in_piece: np.ndarray) -> list[float]:
+        """Yaws for a tilted place on the regrasp area: the horizontal tool axis across the radial direction
+        (both senses), then pointing away from and towards the base; the first the arm can do is used."""
+        probe = piece_pose_on_table(PieceOnTable(letter, rotation_index, (0.0, 0.0), 0.0), self.layout) @ tcp_in_piece
+        tool_angle = math.atan2(probe[1, 2], probe[0, 2])
+        radial = math.atan2(*self.layout.regrasp.center[::-1])
+        return [radial + offset - tool_angle for offset in (math.pi / 2, -math.pi / 2, 0.0, math.pi)]
+
+def _by_preference(grasps: tuple[Grasp, ...]) -> list[Grasp]:
+    """Narrow grasps low on the piece first: they hold best and leave the most room beside the fingers."""
+    return sorted(grasps, key=lambda g: (g.tcp[2], g.width))
+
+
+# --- the baseline -----------------------------------------------------------------------------------------
+def plan_naive(task: PickPlaceTask, kin: M0609Kinematics, layout: CellLayout = DEFAULT_LAYOUT) -> PickPlacePlan:
+    """Baseline: first IK solution of each pose, first grasp, no guard, no collision checks, no regrasp.
+    `kin` should carry the hardware limits only (zero software margins)."""
+    started = time.perf_counter()
+    letter, target = task.piece.letter, task.target
+    if _class_of(task.piece.rotation) not in target_classes(letter, target.orientation):
+        return PickPlacePlan(False, "target orientation needs a regrasp", planning_time=time.perf_counter() - started)
+    rotation_index = next(r for r in target_rotations(letter, target.orientation)
+                          if _class_of(r) == _class_of(task.piece.rotation))
+    shape = orientations(piece_by_name(letter).cells)[target.orientation]
+    grasps = top_down_grasps(shape)
+    if not grasps:
+        return PickPlacePlan(False, "no grasp", planning_time=time.perf_counter() - started)
+    grasp = grasps[0]
+    tcp_in_piece = _tcp_in_piece(letter, rotation_index, grasp.tcp, grasp.tool_rotation())
+    pick = piece_pose_on_table(task.piece, layout) @ tcp_in_piece
+    place = piece_pose_at_target(letter, rotation_index, target.anchor, layout) @ tcp_in_piece
+    q = np.asarray(task.start_q, float)
+    segments: list[MotionSegment] = []
+    half_open, half_closed = grasp.width / 2 + RELEASE_GAP, grasp.width / 2
+    for label, pose, half, holding in (("pick", pick, half_open, False), ("place", place, half_closed, True)):
+        solutions = kin.ik(_lifted(pose))
+        if not solutions:
+            return PickPlacePlan(False, f"no IK above {label}", planning_time=time.perf_counter() - started)
+        q_above = solutions[0].q
+        line = straight_line(kin, q_above, pose)
+        if not line.ok:
+            return PickPlacePlan(False, f"{label} descent: {line.reason}", planning_time=time.perf_counter() - started)
+        segments.append(MotionSegment(f"to above {label}", "joint", time_parameterize([q, q_above], kin.limits), "",
+                                      half_closed if holding else half_open, holding))
+        segments.append(MotionSegment(f"descend to {label}", "line", time_parameterize(line.joints, kin.limits, 0.3),
+                                      "open" if holding else "close", half, holding))
+        back = line.joints[::-1]
+        segments.append(MotionSegment(f"up from {label}", "line", time_parameterize(back, kin.limits, 0.3), "",
+                                      half_open if holding else half_closed, not holding))
+        q = back[-1]
+    transfer = Transfer(pick, place, grasp.width, True, tcp_in_piece)
+    return PickPlacePlan(True, "", [transfer], segments, 0, [], time.perf_counter() - started)
