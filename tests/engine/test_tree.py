@@ -221,3 +221,10 @@ def test_emitted_events_equal_the_event_type_built_normally():
     (event,) = recorder.changes
     assert type(event) is StatusChange
     assert event == StatusChange(0, "a", IDLE, S, 2.0)
+
+
+def test_names_with_a_slash_are_rejected():
+    from trees.engine import NodeConfigError
+
+    with pytest.raises(NodeConfigError, match="without '/'"):
+        AlwaysSuccess(name="a/b")

@@ -82,6 +82,8 @@ class Node:
 
     def __init__(self, name: str | None = None, *, remap: Mapping[str, str] | None = None, **params: Any):
         self.name: str = name if name else self.type_name
+        if not isinstance(self.name, str) or "/" in self.name:
+            raise NodeConfigError(f"{self.type_name}: a node name is a string without '/', got {self.name!r}")
         self.params: dict[str, Any] = resolve_params(self.PARAMS, params, self.type_name)
         self.remap: dict[str, str] = dict(remap or {})
         for port, key in self.remap.items():
