@@ -96,30 +96,30 @@ class QNetwork(nn.Module):
 
 
 class NumpyPolicy:
-    """A numpy copy of a QNetwork's forward pass for batch-1 decisions (no torch dispatch overhead)."""
+    """A numpy copy of a QNetwork's forward pass for batch-1 decisions (no torch dispatch overhead).
+
+    The head, the fixed combining matrix and the dueling stream are all linear after the trunk, so they
+    fold into one (hidden, n_actions) matrix: Q = h @ W + b exactly.
+    """
 
     def __init__(self, net: QNetwork) -> None:
         # Dropout layers are the identity at inference, so only the Linear layers are copied.
-        self.weights = [(m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy())
+        self.weights = [(m.weight.detach().numpy().T.astype(np.float32), m.bias.detach().numpy().astype(np.float32))
                         for m in net.trunk if isinstance(m, nn.Linear)]
-        self.head_w = net.head.weight.detach().numpy().T.copy()
-        self.head_b = net.head.bias.detach().numpy().copy()
-        self.value = None
+        head_w = net.head.weight.detach().double().numpy().T
+        head_b = net.head.bias.detach().double().numpy()
+        if not net.flat:
+            combine = net.combine.double().numpy()
+            head_w, head_b = head_w @ combine, head_b @ combine
         if net.value is not None:
-            self.value = (net.value.weight.detach().numpy().T.copy(), net.value.bias.detach().numpy().copy())
-        self.index = net.index.numpy()
-        self.flat = net.flat
+            head_w = head_w - head_w.mean(axis=1, keepdims=True) + net.value.weight.detach().double().numpy().T
+            head_b = head_b - head_b.mean() + float(net.value.bias.detach()[0])
+        self.final_w = np.ascontiguousarray(head_w, dtype=np.float32)
+        self.final_b = head_b.astype(np.float32)
 
     def q_values(self, obs: np.ndarray) -> np.ndarray:
         """Q for every action of one observation (1-D float32 array in, 1-D out)."""
-        h = obs.astype(np.float32)
+        h = obs.astype(np.float32, copy=False)
         for w, b in self.weights:
             h = np.maximum(h @ w + b, 0.0)
-        out = h @ self.head_w + self.head_b
-        if self.flat:
-            q = out
-        else:
-            q = np.append(out, np.float32(0.0))[self.index].sum(axis=-1)
-        if self.value is not None:
-            q = (h @ self.value[0] + self.value[1]) + q - q.mean()
-        return q
+        return h @ self.final_w + self.final_b

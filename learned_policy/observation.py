@@ -32,6 +32,19 @@ def encode_observations(occupancy: np.ndarray, remaining: np.ndarray, current: n
     return out
 
 
+# Bits of every 9-bit value (one cube layer) and every 7-bit piece set, for the batch-1 fast path.
+_LAYER_BITS = ((np.arange(512)[:, None] >> np.arange(9)) & 1).astype(np.float32)
+_PIECE_BITS = ((np.arange(128)[:, None] >> np.arange(7)) & 1).astype(np.float32)
+
+
 def encode_observation(occupancy: int, remaining: int, current: int) -> np.ndarray:
-    """One compact state -> (42,) float32 observation."""
-    return encode_observations(np.array([occupancy]), np.array([remaining]), np.array([current]))[0]
+    """One compact state -> (42,) float32 observation (table look-ups; same values as the batch version)."""
+    out = np.zeros(OBS_DIM, dtype=np.float32)
+    out[0:9] = _LAYER_BITS[occupancy & 511]
+    out[9:18] = _LAYER_BITS[(occupancy >> 9) & 511]
+    out[18:27] = _LAYER_BITS[(occupancy >> 18) & 511]
+    out[27:34] = _PIECE_BITS[remaining & 127]
+    if current >= 0:
+        out[34 + current] = 1.0
+    out[41] = int(occupancy & 0x7FFFFFF).bit_count() / 27.0
+    return out

@@ -2,8 +2,8 @@
 optional exact-planner demonstrations, periodic greedy validation, checkpoints and a metrics file.
 
 Model selection: every `validate_every_s` seconds the greedy policy plays `validate_episodes` episodes
-at the final level on validation seeds (disjoint from the evaluation seeds of `soma eval`); the best
-one is kept as `best.pt`, the last as `last.pt`.
+at level 3 (agent mode: L1 and L2 too, scored by the worst) on validation seeds (disjoint from the
+evaluation seeds of `soma eval`); the best is kept as `best.pt`, the last as `last.pt`.
 """
 
 from __future__ import annotations
@@ -148,7 +148,7 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
             meta_now = {**meta, "episodes": episode, "env_steps": steps, "updates": agent.updates,
                         "wall_s": now - start, "validation_success": rate, "level": curriculum.level}
             save_checkpoint(last_path, agent.online, cfg, settings.mask, settings.order, meta_now)
-            if curriculum.level == 3 and rate >= best_validation:
+            if rate >= best_validation:
                 best_validation = rate
                 save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order, meta_now)
             rows[-1]["validation_success"] = rate

@@ -42,3 +42,13 @@ def test_replay_samples_in_proportion_to_priority_and_keeps_demos():
     share = np.bincount(idx, minlength=10) / 4000
     assert abs(share[0] - 0.25) < 0.03 and abs(share[9] - 0.75) < 0.03 and share[1:9].sum() == 0
     assert weights.max() == 1.0 and np.all(weights[idx == 9] < weights[idx == 0][0])
+
+
+def test_single_and_batched_observations_agree():
+    from learned_policy.observation import encode_observations
+
+    rng = np.random.default_rng(0)
+    occ, rem, cur = rng.integers(0, 2**27, 50), rng.integers(0, 128, 50), rng.integers(-1, 7, 50)
+    batch = encode_observations(occ, rem, cur)
+    for i in range(50):
+        assert np.array_equal(encode_observation(int(occ[i]), int(rem[i]), int(cur[i])), batch[i])

@@ -26,6 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--head", choices=("flat", "split", "cells"), help="Q head (default: the preset's)")
     train.add_argument("--dueling", choices=("on", "off"), help="dueling value stream (default: the preset's)")
     train.add_argument("--demos", type=int, default=None, help="exact-planner demonstration episodes (DQfD)")
+    train.add_argument("--buffer", type=int, default=None, help="replay capacity (default: the preset's)")
     train.add_argument("--no-curriculum", action="store_true", help="train on level 3 only")
     train.add_argument("--no-mask", action="store_true",
                        help="ablation: ignore the legal mask; illegal actions end the episode with a penalty")
@@ -96,6 +97,10 @@ def _train(args: argparse.Namespace) -> int:
         if args.demos < 0:
             return _fail(f"--demos must be >= 0, got {args.demos}")
         changes["demo_episodes"] = args.demos
+    if args.buffer is not None:
+        if args.buffer < 1000:
+            return _fail(f"--buffer must be >= 1000, got {args.buffer}")
+        changes["buffer_size"] = args.buffer
     if args.no_curriculum:
         changes["curriculum"] = False
     if args.no_mask:
