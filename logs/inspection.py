@@ -12,6 +12,7 @@ from pathlib import Path
 from logs import topics as tp
 from logs.reader import RunLog, StatusRecord, open_log
 from logs.records import PieceTrack, TreeNodeInfo, WorldSnapshot
+from logs.topics import RECOVERED_METADATA
 from trees.engine.render import render_tree
 from trees.engine.status import Status
 from trees.engine.tree import NodeInfo
@@ -38,6 +39,10 @@ def info_text(log: RunLog) -> str:
         lines += [f"mission   {log.mission}",
                   f"outcome   {outcome}" + (f" ({detail})" if detail else ""),
                   f"duration  {log.duration:.1f} s (started {_utc(log.start_ns)})"]
+        recovered = log.metadata.get(RECOVERED_METADATA)
+        if recovered is not None:
+            lines.append(f"recovered from {recovered.get('source', '?')}: {recovered.get('messages', '?')} messages "
+                         "kept; the tail after the last flushed chunk is lost")
     else:
         lines.append(f"note      not a Soma BT run log (written by {log.header.library or 'an unknown tool'}); "
                      "only its channels are listed")

@@ -16,8 +16,7 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from logs.reader import MCAP_MAGIC, LogFileError
-
-RECOVERED_METADATA = "soma_recovered"
+from logs.topics import RECOVERED_METADATA
 
 
 @dataclass(frozen=True, slots=True)

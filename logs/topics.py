@@ -7,6 +7,7 @@ from dataclasses import dataclass
 LOG_FORMAT_VERSION = "1"
 RUN_METADATA = "soma_run"  # written at the start: mission, start_ns, clock_start, format_version, tool
 OUTCOME_METADATA = "soma_outcome"  # written at the end: outcome, detail, duration, end_ns
+RECOVERED_METADATA = "soma_recovered"  # written by `soma logs recover`: source, messages, stopped_by
 
 
 @dataclass(frozen=True, slots=True)

@@ -67,7 +67,7 @@ def test_recover_command(tmp_path: Path, sample_log: Path, capsys: pytest.Captur
     code, out, _ = _soma(capsys, "recover", str(cut), "-o", str(tmp_path / "ok.mcap"))
     assert code == 0 and out.startswith("recovered ")
     code, out, _ = _soma(capsys, "info", str(tmp_path / "ok.mcap"))
-    assert code == 0 and "outcome   unfinished" in out
+    assert code == 0 and "outcome   unfinished" in out and f"recovered from {cut}" in out
 
 
 def test_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
