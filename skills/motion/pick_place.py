@@ -40,7 +40,8 @@ from world_model.robot.posx import rot_z
 Cell = tuple[int, int, int]
 APPROACH = 0.08  # m above a pick or place pose where straight moves start and end
 LINE_SPEED_SCALE = 0.3  # straight moves near the pieces run at 30 % of the joint limits
-SPLIT_LIFT = 0.10  # m: an intermediate waypoint is raised this much above the midpoint of a joint move
+SPLIT_LIFT = 0.10
+MAX_REGRASP_ATTEMPTS = 12  # tilted-place poses tried per regrasp before the sequence is given up  # m: an intermediate waypoint is raised this much above the midpoint of a joint move
 
 
 @dataclass(frozen=True, slots=True)
@@ -239,6 +240,10 @@ class PickPlacePlanner:
             if not line.ok:
                 failures[sol.sol_space] = [line.reason]
                 continue
+            contacts = self.scene.inspect(line.joints[-1], half, ignore_descent)[0]
+            if contacts:  # coarse first: the bottom of the descent is where contacts are most likely
+                failures[sol.sol_space] = [f"descent: collision: {contacts[0].part} with {contacts[0].other}"]
+                continue
             why = self._segment_clear(line.joints, half, ignore_descent)
             if why:
                 failures[sol.sol_space] = [f"descent: {why}"]
@@ -347,6 +352,7 @@ class PickPlacePlanner:
         transfers: list[Transfer] = []
         for step, next_class in enumerate(sequence[1:], start=1):
             placed = False
+            attempts = 0
             piece_pose = piece_pose_on_table(piece, self.layout)
             for tilt in tilted_places(letter, piece.rotation):
                 if _class_of(tilt.new_rotation) != next_class:
@@ -355,6 +361,9 @@ class PickPlacePlanner:
                 pick = piece_pose @ tcp_in_piece
                 table = dict(table0, piece=cube_centers_in(piece_pose, letter))
                 for yaw in self._regrasp_yaws(letter, tilt.new_rotation, tcp_in_piece):
+                    attempts += 1
+                    if attempts > MAX_REGRASP_ATTEMPTS:
+                        return None
                     new_piece = PieceOnTable(letter, tilt.new_rotation,
                                              self._regrasp_corner(letter, tilt.new_rotation, yaw), yaw)
                     place = piece_pose_on_table(new_piece, self.layout) @ tcp_in_piece

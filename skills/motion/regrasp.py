@@ -33,11 +33,11 @@ from world_model.puzzle.rotations import ROTATIONS, normalize, orientations, rot
 from world_model.robot.posx import rot_x, rot_y
 
 RestClass = tuple[int, int, int]
-# With the tool horizontal, the wrist (the link_5 cylinder reaches 55 mm from the tool axis, see the URDF)
-# hangs below the TCP, so a piece grasped low is released above the table and drops onto its new face: up
-# to 50 mm, the choice taken (the alternative, a raised regrasp pedestal, is not in the cell).
-WRIST_RADIUS = 0.058
-MAX_RELEASE_DROP = 0.050
+# With the tool horizontal, the wrist (the link_5 cylinder, 0.05 m radius and 0.11 m long, tilted with J5)
+# hangs up to ~70 mm below the TCP, so a piece grasped low is released above the table and drops onto its new
+# face: up to 62 mm, the choice taken. The better fix is a raised regrasp pedestal in the cell layout.
+WRIST_RADIUS = 0.072
+MAX_RELEASE_DROP = 0.062
 
 
 @dataclass(frozen=True, slots=True)

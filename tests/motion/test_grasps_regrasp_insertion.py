@@ -103,7 +103,7 @@ def test_tilted_place_turns_the_piece_90_degrees_about_the_closing_axis():
             axis[place.grasp.axis] = 1.0
             np.testing.assert_allclose(turn @ axis, axis)  # the closing axis is the turn's axis
             assert abs(np.trace(turn) - 1.0) < 1e-9  # a 90 deg turn
-            assert 0.0 <= place.drop <= 0.050
+            assert 0.0 <= place.drop <= 0.062
             # The pads still hold the same faces: the TCP lies in the new cells' bounding box.
             cells = np.asarray(rest_cells(letter, place.new_rotation))
             assert np.all(np.asarray(place.place_tcp) >= cells.min(axis=0)) and np.all(
