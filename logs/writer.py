@@ -130,7 +130,7 @@ class RunLogger:
                                 compression=_compression(self.config.compression))
         self._mcap.start(profile="ros2", library=f"soma-bt logs/{LOG_FORMAT_VERSION}")
         self._schemas: dict[str, int] = {}
-        self._channels: dict[str, int] = {}
+        self._channels: dict[str, tuple[int, Callable[[Any], bytes]]] = {}
         self._encoders: dict[str, Callable[[Any], bytes]] = {}
         self._last_emit: dict[str, float] = {}
         self._last_time = self._clock_start
@@ -374,9 +374,10 @@ class RunLogger:
         with self._lock:
             self._last_time = max(self._last_time, time_s)
 
-    def _channel(self, topic: tp.Topic) -> int:
-        channel_id = self._channels.get(topic.name)
-        if channel_id is None:
+    def _channel(self, topic: tp.Topic) -> tuple[int, Callable[[Any], bytes]]:
+        """The topic's channel id and CDR encoder, registering schema and channel on first use."""
+        found = self._channels.get(topic.name)
+        if found is None:
             schema_name = ros2_type_name(topic.type)
             schema_id = self._schemas.get(schema_name)
             if schema_id is None:
@@ -387,15 +388,15 @@ class RunLogger:
                     serialize_dynamic(schema_name, text)[schema_name]
             channel_id = self._mcap.register_channel(topic.name, MessageEncoding.CDR, schema_id,
                                                      tp.channel_metadata(topic))
-            self._channels[topic.name] = channel_id
-        return channel_id
+            found = self._channels[topic.name] = (channel_id, self._encoders[schema_name])
+        return found
 
     def _write(self, topic: tp.Topic, time_s: float, msg: dict[str, Any], ns: int | None = None) -> None:
         with self._lock:
             if self._finished:
                 raise RuntimeError(f"run log {self.path} is already finished; cannot write {topic.name}")
-            channel_id = self._channel(topic)
-            data = self._encoders[ros2_type_name(topic.type)](msg)
+            channel_id, encode = self._channel(topic)
+            data = encode(msg)
             log_ns = self._ns(time_s) if ns is None else ns
             big = len(data) >= BIG_MESSAGE_BYTES
             if big and self._dirty:
