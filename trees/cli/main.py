@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 from collections.abc import Sequence
 
 # Each module defines `register(subparsers)`; it adds its sub-commands with `set_defaults(func=handler)`,
@@ -44,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the arguments, run the chosen command and return its exit code."""
+    # placo's C++ stack imports its collision library under an old name; the warning is noise to users.
+    warnings.filterwarnings("ignore", message=".*update your 'hppfcl' imports.*", category=DeprecationWarning)
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:

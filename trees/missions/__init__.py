@@ -1,0 +1,1 @@
+"""Mission files shipped with Soma BT (YAML); a package so that wheels carry them."""
