@@ -126,7 +126,7 @@ class PieceTrack:
         z = np.concatenate([pose[:3, 3], error]).reshape(6, 1)
         innovation = z - self.filter.H @ self.filter.x
         s = self.filter.P + covariance
-        if float(innovation.T @ np.linalg.solve(s, innovation)) > _GATE_CHI2:
+        if float((innovation.T @ np.linalg.solve(s, innovation))[0, 0]) > _GATE_CHI2:
             self.rejected_in_a_row += 1
             if self.rejected_in_a_row >= self.settings.reacquire_after:
                 self._start(time, pose, covariance)

@@ -158,24 +158,32 @@ def _vote_free_space(origin, direction, start, stop, s, settings: OccupancySetti
 
 
 def check_placement(
-    views: Sequence[DepthView], letter: str, planned_pose: np.ndarray, layout: CellLayout = DEFAULT_LAYOUT,
-    registration: RegistrationSettings | None = None, crop_margin: float = 0.004, max_points: int = 1500,
+    views: Sequence[DepthView], letter: str, planned_pose: np.ndarray, other_cells: Iterable[Cell] = (),
+    layout: CellLayout = DEFAULT_LAYOUT, frame: np.ndarray | None = None,
+    registration: RegistrationSettings | None = None, search_margin: float = 0.012, max_points: int = 1500,
     seed: int = 0,
 ) -> PlacementCheck:
-    """Register the placed piece's model, starting from its planned pose, to the points inside its planned
-    cubes (grown by `crop_margin`), and compare the result with the plan."""
+    """Register the placed piece's model, starting from its planned pose, to the points near its planned cubes
+    (within `search_margin`, so a slipped piece is still found), leaving out the table and the surfaces of
+    the pieces already in `other_cells` (figure cells), and compare the result with the plan."""
     model = piece_model(letter, layout.cube_size)
-    points = np.concatenate([view_points(v, 1)[0] for v in views])
+    s = layout.cube_size
+    frame = figure_frame(views, layout) if frame is None else frame
+    points = np.concatenate([view_points(v, 2)[0] for v in views])
     local = apply(invert(planned_pose), points)
-    half = layout.cube_size / 2 + crop_margin
-    centres = model.cell_centers()
-    inside = np.zeros(len(local), dtype=bool)
-    for centre in centres:
-        inside |= np.all(np.abs(local - centre) <= half, axis=1)
-    selected = points[inside]
+    near = np.zeros(len(points), dtype=bool)
+    for centre in model.cell_centers():
+        near |= np.all(np.abs(local - centre) <= s / 2 + search_margin, axis=1)
+    in_figure = apply(invert(frame), points)
+    keep = near & (in_figure[:, 2] > 0.002)
+    for cell in other_cells:
+        centre = (np.asarray(cell, dtype=float) + 0.5) * s
+        keep &= ~np.all(np.abs(in_figure - centre) <= s / 2 + 0.0015, axis=1)
+    selected = points[keep]
     if len(selected) > max_points:
         selected = selected[np.random.default_rng(seed).choice(len(selected), max_points, replace=False)]
-    fit = register_to_model(selected, model, planned_pose, registration)
+    settings = registration or RegistrationSettings(correspondence_distance=search_margin)
+    fit = register_to_model(selected, model, planned_pose, settings)
     position_error = float(np.linalg.norm(fit.pose[:3, 3] - planned_pose[:3, 3]))
     rotation_error = symmetric_rotation_error(model, planned_pose[:3, :3], fit.pose[:3, :3])
     return PlacementCheck(model.letter, fit, position_error, rotation_error)

@@ -14,11 +14,15 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-
 from chessboard_render import render_chessboard
+
 from drivers.sim.backend import SimBackend, make_sim
 from skills.perception.calibration import (
-    HandEyeCalibration, board_pose, calibrate_hand_eye, calibration_camera_poses, find_chessboard,
+    HandEyeCalibration,
+    board_pose,
+    calibrate_hand_eye,
+    calibration_camera_poses,
+    find_chessboard,
 )
 from skills.perception.depth_filter import clean_burst
 from skills.perception.rigid import invert, make_transform, rotation_z

@@ -2,11 +2,20 @@
 
 import numpy as np
 import pytest
-
 from chessboard_render import project, render_chessboard
+
 from skills.perception.calibration import (
-    CalibrationFileError, CameraCalibration, board_points, board_pose, calibrate_hand_eye, calibrate_intrinsics,
-    calibration_camera_poses, find_chessboard, hand_eye_error, load_calibration, save_calibration,
+    CalibrationFileError,
+    CameraCalibration,
+    board_points,
+    board_pose,
+    calibrate_hand_eye,
+    calibrate_intrinsics,
+    calibration_camera_poses,
+    find_chessboard,
+    hand_eye_error,
+    load_calibration,
+    save_calibration,
 )
 from skills.perception.rigid import from_rotvec, invert, make_transform, rotation_z
 from world_model.robot.tooling import D435I

@@ -3,7 +3,10 @@
 import numpy as np
 
 from skills.perception.depth_filter import (
-    clean_burst, spatial_depth_filter, temporal_color_filter, temporal_depth_filter,
+    clean_burst,
+    spatial_depth_filter,
+    temporal_color_filter,
+    temporal_depth_filter,
 )
 
 

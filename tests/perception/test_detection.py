@@ -3,8 +3,8 @@ pieces, a missing piece, pieces on their side and a partly hidden piece."""
 
 import numpy as np
 import pytest
-
 from scene_render import PALETTE, PlacedPiece, Scene, SceneRenderer, look_at, random_layout, resting_pose
+
 from skills.perception import detection
 from skills.perception.identification import match_pieces, observe_grid, table_raster
 from skills.perception.piece_models import all_piece_models, piece_model, symmetric_rotation_error

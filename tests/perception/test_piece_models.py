@@ -30,14 +30,16 @@ def test_footprints_put_cube_centres_on_their_orientation_cells():
             np.testing.assert_array_equal(top, footprint.heights)
 
 
+def _in_piece(model, points):
+    centres = model.cell_centers()
+    return np.any(np.all(np.abs(points[:, None] - centres[None]) < model.cube_size / 2, axis=2), axis=1)
+
+
 def test_surface_normals_point_out_of_the_piece():
     for model in MODELS.values():
-        centres = model.cell_centers()
-        outside = model.surface + 0.3 * model.cube_size * model.normals
-        inside = model.surface - 0.3 * model.cube_size * model.normals
-        in_any = lambda p: np.any(np.all(np.abs(p[:, None] - centres[None]) < model.cube_size / 2, axis=2), axis=1)  # noqa: E731
-        assert not in_any(outside).any()
-        assert in_any(inside).all()
+        step = 0.3 * model.cube_size * model.normals
+        assert not _in_piece(model, model.surface + step).any()
+        assert _in_piece(model, model.surface - step).all()
 
 
 @given(st.sampled_from(list(MODELS)), st.integers(0, 2), st.integers(0, 2**31 - 1))
