@@ -3,6 +3,8 @@
 The pick-and-place here is a test harness, not a skill: it reads `SimBackend.ground_truth()` to find the
 pieces, plans a top-down grasp on the cube grid, and drives the arm through the driver interfaces.
 Run: `.venv/bin/python benchmarks/sim.py [--runs 100] [--slip-runs 100]`.
+Physics speed in the summary line is simulated seconds per CPU second of this process (what the simulation
+costs on one core); the wall-clock figure is printed too and only matches it on an otherwise idle machine.
 """
 
 from __future__ import annotations
@@ -223,13 +225,13 @@ class Harness:
         return dist < POSITION_TOLERANCE and angle < ANGLE_TOLERANCE
 
 
-def target_pose(start: np.ndarray, rng: np.random.Generator, cube_size: float, letter: str) -> np.ndarray:
-    """Where a piece goes: its staging pose mirrored to the other side of the table (y -> y - 0.62 m) and
-    turned by up to 20 deg about its cube centroid."""
+def target_pose(start: np.ndarray, yaw: float, cube_size: float, letter: str) -> np.ndarray:
+    """Where a piece goes: its staging pose moved to the other side of the table (y -> y - 0.62 m) and turned
+    by `yaw` about its cube centroid."""
     cells = np.array(piece_by_name(letter).cells, dtype=float) * cube_size
     centroid = start[:3, :3] @ cells.mean(axis=0) + start[:3, 3]
     turn = np.eye(4)
-    turn[:3, :3] = Rotation.from_euler("z", rng.uniform(-np.deg2rad(20), np.deg2rad(20))).as_matrix()
+    turn[:3, :3] = Rotation.from_euler("z", yaw).as_matrix()
     to_centroid = np.eye(4)
     to_centroid[:3, 3] = centroid
     shift = np.eye(4)
@@ -237,15 +239,36 @@ def target_pose(start: np.ndarray, rng: np.random.Generator, cube_size: float, l
     return shift @ to_centroid @ turn @ np.linalg.inv(to_centroid) @ start
 
 
+def _cubes(letter: str, pose: np.ndarray, cube_size: float) -> np.ndarray:
+    cells = np.array(piece_by_name(letter).cells, dtype=float) * cube_size
+    return cells @ pose[:3, :3].T + pose[:3, 3]
+
+
+def episode_targets(gt, rng: np.random.Generator, max_turn: float = np.deg2rad(20.0)) -> dict[str, np.ndarray]:
+    """A target pose per piece, turned by a random yaw that keeps it clear of the other targets."""
+    targets: dict[str, np.ndarray] = {}
+    for letter in PIECE_LETTERS:
+        s = gt.domain.pieces[letter].cube_size
+        for attempt in range(20):
+            yaw = float(rng.uniform(-max_turn, max_turn)) if attempt < 19 else 0.0
+            pose = target_pose(gt.piece_poses[letter], yaw, s, letter)
+            cubes = _cubes(letter, pose, s)
+            clear = all(np.min(np.linalg.norm(cubes[:, None, :2] - _cubes(k, t, s)[None, :, :2], axis=2))
+                        > s * np.sqrt(2) + 0.006 for k, t in targets.items())
+            if clear:
+                break
+        targets[letter] = pose
+    return targets
+
+
 def pick_place_episode(seed: int) -> tuple[int, int]:
     """Move every piece of a randomised episode to its target; returns (pieces placed within tolerance, 7)."""
     sim = make_sim(seed)
     harness = Harness(sim)
-    rng = np.random.default_rng([seed, 7])
+    targets = episode_targets(sim.ground_truth(), np.random.default_rng([seed, 7]))
     placed = 0
     for letter in PIECE_LETTERS:
-        gt = sim.ground_truth()
-        target = target_pose(gt.piece_poses[letter], rng, gt.domain.pieces[letter].cube_size, letter)
+        target = targets[letter]
         holding, in_tool = harness.pick(letter)
         if holding:
             harness.place(letter, target, in_tool)
@@ -264,9 +287,7 @@ def slip_episode(seed: int) -> bool:
     faulty = inject(sim, plan, seed=seed)
     harness = Harness(sim, arm=faulty.arm, gripper=faulty.gripper)
     letter = PIECE_LETTERS[seed % len(PIECE_LETTERS)]
-    gt = sim.ground_truth()
-    target = target_pose(gt.piece_poses[letter], np.random.default_rng([seed, 7]),
-                         gt.domain.pieces[letter].cube_size, letter)
+    target = episode_targets(sim.ground_truth(), np.random.default_rng([seed, 7]))[letter]
     harness.pick(letter)
     above = target.copy()
     above[2, 3] += APPROACH_HEIGHT + 0.05
@@ -279,32 +300,34 @@ def slip_episode(seed: int) -> bool:
     return bool(dropped and len(faulty.injector.fired) == 1)
 
 
-def physics_speed(seconds: float = 4.0) -> float:
-    """Sim seconds per wall second with all pieces present and the arm sweeping through a joint move."""
+def physics_speed(seconds: float = 4.0) -> tuple[float, float]:
+    """Sim seconds per wall second and per CPU second of this process, with all pieces present and the arm
+    sweeping back and forth through joint moves (controllers and the runner-style 10 ms ticks included)."""
     sim = make_sim(0)
     q0 = sim.arm.joint_positions()
     q1 = q0 + np.array([0.8, 0.3, -0.3, 0.5, 0.4, 1.0])
-    start = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     while sim.clock.now() < seconds:
         if sim.arm.status() != MotionStatus.MOVING:
             q = sim.arm.joint_positions()
             sim.arm.move_joint(joint_move(q, q1 if np.allclose(q, q0, atol=0.05) else q0))
         sim.step(TICK)
-    return seconds / (time.perf_counter() - start)
+    return seconds / (time.perf_counter() - wall), seconds / (time.process_time() - cpu)
 
 
-def frame_ms(frames: int = 30) -> float:
-    """Median milliseconds per RGB-D capture."""
+def frame_ms(frames: int = 30) -> tuple[float, float]:
+    """Median wall and CPU milliseconds per RGB-D capture (colour + depth + noise)."""
     sim = make_sim(0)
     sim.camera.capture()
-    times = []
+    walls, cpus = [], []
     for _ in range(frames):
         sim.step(TICK)
-        t0 = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         sim.camera.capture()
-        times.append((time.perf_counter() - t0) * 1e3)
+        walls.append((time.perf_counter() - wall) * 1e3)
+        cpus.append((time.process_time() - cpu) * 1e3)
     sim.close()
-    return statistics.median(times)
+    return statistics.median(walls), statistics.median(cpus)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -316,8 +339,9 @@ def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
     speeds = [physics_speed() for _ in range(3)]
-    speed = statistics.median(speeds)
-    frame = frame_ms()
+    speed_wall = statistics.median(w for w, _ in speeds)
+    speed = statistics.median(c for _, c in speeds)
+    frame, frame_cpu = frame_ms()
     success = 0
     pieces_ok = 0
     for seed in tqdm(range(args.runs), desc="pick-place", file=sys.stderr):
@@ -325,8 +349,12 @@ def main(argv: list[str] | None = None) -> int:
         pieces_ok += placed
         success += placed == total
     drops = sum(slip_episode(seed) for seed in tqdm(range(args.slip_runs), desc="slip", file=sys.stderr))
-    print(f"{'physics speed (x real time, median of 3)':45s} {speed:8.1f}")
-    print(f"{'RGB-D frame (ms, median of 30)':45s} {frame:8.1f}")
+    load = os.getloadavg()[0]
+    print(f"{'machine load (1 min average) / CPU cores':45s} {load:5.1f} / {os.cpu_count()}")
+    print(f"{'physics speed, sim s per CPU s (median of 3)':45s} {speed:8.1f}")
+    print(f"{'physics speed, sim s per wall s (median of 3)':45s} {speed_wall:8.1f}")
+    print(f"{'RGB-D frame, wall ms (median of 30)':45s} {frame:8.1f}")
+    print(f"{'RGB-D frame, CPU ms (median of 30)':45s} {frame_cpu:8.1f}")
     print(f"{'pick-place episodes, all 7 pieces placed':45s} {success:5d}/{args.runs}")
     print(f"{'pieces placed within 5 mm / 5 deg':45s} {pieces_ok:5d}/{args.runs * 7}")
     print(f"{'injected transport slips that dropped the piece':45s} {drops:5d}/{args.slip_runs}")
