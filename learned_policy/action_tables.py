@@ -45,7 +45,7 @@ class ActionTables:
     bits: np.ndarray           # cells the action fills
     cells: np.ndarray          # (n, 4) cell indices, -1 padded (V has 3)
     above: np.ndarray          # cells above the piece in its columns, not the piece: must be empty to lower it
-    below: np.ndarray          # cells directly under a piece cell, not the piece: any occupied one supports it
+    support: np.ndarray        # cells under the bottom cell of each of the piece's columns: all must be filled
     on_ground: np.ndarray      # bool: some cell at z = 0
     neighbours: np.ndarray     # face-adjacent cells that are not the piece (the "adjacent blocks")
     min_z: np.ndarray
@@ -62,7 +62,7 @@ def action_tables() -> ActionTables:
     n = N_ACTIONS
     cells = -np.ones((n, 4), dtype=np.int64)
     above = np.zeros(n, dtype=np.int64)
-    below = np.zeros(n, dtype=np.int64)
+    support = np.zeros(n, dtype=np.int64)
     neighbours = np.zeros(n, dtype=np.int64)
     on_ground = np.zeros(n, dtype=bool)
     min_z = np.zeros(n, dtype=np.int64)
@@ -73,25 +73,25 @@ def action_tables() -> ActionTables:
         own = [i for i in range(N_CELLS) if b >> i & 1]
         cells[a, : len(own)] = own
         up = down = near = 0
-        zs = []
+        zs = [_cell(i)[2] for i in own]
         for i in own:
             x, y, z = _cell(i)
-            zs.append(z)
             for zz in range(z + 1, 3):
                 up |= _bit(x, y, zz)
-            if z > 0:
+            # The bottom cell of each of the piece's columns must rest on the floor or a filled cell.
+            if z > 0 and (i - 9) not in own:
                 down |= _bit(x, y, z - 1)
             for dx, dy, dz in ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)):
                 if 0 <= x + dx < 3 and 0 <= y + dy < 3 and 0 <= z + dz < 3:
                     near |= _bit(x + dx, y + dy, z + dz)
-        above[a], below[a], neighbours[a] = up & ~b, down & ~b, near & ~b
+        above[a], support[a], neighbours[a] = up & ~b, down, near & ~b
         on_ground[a] = min(zs) == 0
         min_z[a], max_z[a], mean_z[a] = min(zs), max(zs), float(np.mean(zs))
     tables = ActionTables(
         piece=ACTION_PIECE.astype(np.int64), orientation=ACTION_ORIENTATION.astype(np.int64)
         + np.asarray(ORIENTATION_OFFSETS, dtype=np.int64)[ACTION_PIECE],
         anchor=ACTION_ANCHOR.astype(np.int64), inside=ACTION_INSIDE.copy(), bits=bits, cells=cells,
-        above=above, below=below, on_ground=on_ground, neighbours=neighbours, min_z=min_z, max_z=max_z,
+        above=above, support=support, on_ground=on_ground, neighbours=neighbours, min_z=min_z, max_z=max_z,
         mean_z=mean_z, compact=np.flatnonzero(ACTION_INSIDE),
         compact_of=np.where(ACTION_INSIDE, np.cumsum(ACTION_INSIDE) - 1, -1),
     )

@@ -45,13 +45,12 @@ def random_build_order(solution: np.ndarray, rng: np.random.Generator,
     actions = [int(a) for a in solution]
     bits = {a: int(t.bits[a]) for a in actions}
     above = {a: int(t.above[a]) for a in actions}
-    below = {a: int(t.below[a]) for a in actions}
-    ground = {a: bool(t.on_ground[a]) for a in actions}
+    support = {a: int(t.support[a]) for a in actions}
 
     def legal(a: int, occ: int) -> bool:
         if occ & bits[a] or (mask.vertical_access and occ & above[a]):
             return False
-        if mask.supported and not (ground[a] or occ & below[a]):
+        if mask.supported and occ & support[a] != support[a]:
             return False
         return grasp is None or bool(grasp(np.array([occ]))[0, a])
 

@@ -22,7 +22,7 @@ from learned_policy.action_tables import action_tables
 from learned_policy.curriculum import ALL_PIECES, cube_solutions
 from learned_policy.masks import PAPER_MASK, MaskConfig, legal_masks_compact
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,7 @@ def solve_expectimax(mask: MaskConfig = PAPER_MASK) -> ExpectimaxTable:
                 if mask.vertical_access:
                     legal &= (occ & t.above[a]) == 0
                 if mask.supported:
-                    legal &= t.on_ground[a] | ((occ & t.below[a]) != 0)
+                    legal &= (occ & t.support[a]) == t.support[a]
                 child_value = np.where(legal, values[index_sub[s | 1 << p]], 0.0)
                 best[parent] = 0.0
                 np.maximum.at(best, parent, child_value)

@@ -4,7 +4,9 @@ Predicates (each a vectorised bit test over all actions):
 - inside + no overlap (always on): the action lies in the cube and covers no occupied cell;
 - piece available: agent mode, any remaining piece; random mode, only the current piece;
 - vertical access: every cell above the piece in its columns is empty, so it can be lowered straight down;
-- supported: some piece cell is at z = 0 or sits on an occupied cell;
+- supported: in every column the piece occupies, its bottom cell is on the floor or on a filled cell
+  (no overhang; the same build rule as world_model.puzzle's oracle and solver, so the policy and its
+  exact fallback agree);
 - graspable: a callable (occupancy (B,) int64 -> (B, n_actions) bool) supplied by the caller; the default
   is `GridFingerClearance`, the documented grid rule below;
 - completable (oracle, off by default): after the action the remaining pieces can still fill the cube.
@@ -106,14 +108,14 @@ def default_grasp_rule() -> GridFingerClearance:
 def _inside_tables() -> tuple[np.ndarray, ...]:
     t = action_tables()
     c = t.compact
-    return (t.bits[c].astype(np.int32), t.above[c].astype(np.int32), t.below[c].astype(np.int32),
-            t.on_ground[c], t.piece[c].astype(np.int32))
+    return (t.bits[c].astype(np.int32), t.above[c].astype(np.int32), t.support[c].astype(np.int32),
+            t.piece[c].astype(np.int32))
 
 
 def legal_masks_compact(occupancy: np.ndarray, remaining: np.ndarray, current: np.ndarray,
                         config: MaskConfig = PAPER_MASK) -> np.ndarray:
     """Like `legal_masks` but over the 688 inside actions only (`action_tables().compact` order)."""
-    bits, above, below, on_ground, piece = _inside_tables()
+    bits, above, support, piece = _inside_tables()
     occ = np.asarray(occupancy, dtype=np.int32).reshape(-1, 1)
     rem = np.asarray(remaining, dtype=np.int32).reshape(-1, 1)
     cur = np.asarray(current, dtype=np.int32).reshape(-1, 1)
@@ -122,7 +124,7 @@ def legal_masks_compact(occupancy: np.ndarray, remaining: np.ndarray, current: n
     if config.vertical_access:
         legal &= (occ & above) == 0
     if config.supported:
-        legal &= on_ground | ((occ & below) != 0)
+        legal &= (occ & support) == support
     if config.graspable:
         rule = config.grasp_predicate or default_grasp_rule()
         legal &= rule(occ.ravel())[:, action_tables().compact]

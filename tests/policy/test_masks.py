@@ -26,7 +26,8 @@ def reference_legal(occ: int, remaining: int, current: int, action: int, config:
             if any((x, y, zz) in filled for zz in range(z + 1, 3)):
                 return False
     if config.supported:
-        if not any(z == 0 or (x, y, z - 1) in filled for x, y, z in cells):
+        bottoms = [(x, y, z) for x, y, z in cells if (x, y, z - 1) not in cells]
+        if not all(z == 0 or (x, y, z - 1) in filled for x, y, z in bottoms):
             return False
     return True
 
@@ -72,12 +73,28 @@ def test_batched_mask_equals_single(occs, rems):
         assert np.array_equal(batch[i], legal_mask(int(occ[i]), int(rem[i]), -1))
 
 
+def test_mask_agrees_with_the_puzzle_oracle():
+    from world_model.puzzle.cube_oracle import legal_actions
+
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        occ, rem = 0, 127
+        for _step in range(int(rng.integers(0, 6))):
+            legal = np.flatnonzero(legal_mask(occ, rem, -1))
+            if len(legal) == 0:
+                break
+            a = int(legal[rng.integers(len(legal))])
+            occ |= sum(1 << cell_index(c) for c in action_cells(a))
+            rem &= ~(1 << int(ACTION_PIECE[a]))
+        assert np.array_equal(legal_mask(occ, rem, -1), legal_actions(occ, rem))
+
+
 def test_empty_cube_mask_sizes():
-    # On the empty cube only ground-touching placements are supported: 368 of the 688 inside ones.
+    # On the empty cube only placements with every column down on the floor are supported: 162 of 688.
     assert legal_mask(0, 127, -1, MaskConfig(vertical_access=False, supported=False)).sum() == 688
-    assert legal_mask(0, 127, -1).sum() == 368
+    assert legal_mask(0, 127, -1).sum() == 162
     per_piece = [legal_mask(0, 127, p).sum() for p in range(7)]
-    assert sum(per_piece) == 368
+    assert sum(per_piece) == 162
     assert all(legal_mask(0, 127, p)[ACTION_PIECE != p].sum() == 0 for p in range(7))
 
 
