@@ -119,3 +119,17 @@ def test_grid_finger_rule():
     v_cells = {cell_index(c) for c in action_cells(v)}
     assert rule(np.array([full_but & ~sum(1 << c for c in v_cells)]))[0][v] == False  # noqa: E712
     assert legal_mask(occ, 1 << 1, -1, MaskConfig(graspable=True))[a]
+
+
+def test_oracle_predicate_makes_every_random_agent_episode_succeed():
+    from learned_policy.env import SomaAssemblyEnv
+
+    env = SomaAssemblyEnv(order="agent", mask=MaskConfig(completable=True))
+    rng = np.random.default_rng(0)
+    for seed in range(5):
+        _obs, info = env.reset(seed=seed)
+        done = False
+        while not done:
+            legal = np.flatnonzero(info["action_mask"])
+            _obs, _r, done, _t, info = env.step(int(legal[rng.integers(len(legal))]))
+        assert info["success"]

@@ -21,3 +21,16 @@ def test_short_training_beats_random_policy(tmp_path):
     assert trained.success_rate >= baseline.success_rate + 0.15, (trained.success_rate, baseline.success_rate)
     pngs = plot_training(result.metrics_path, tmp_path)
     assert all(p.stat().st_size > 1000 for p in pngs) and len(pngs) == 5
+
+
+def test_same_seed_same_run(tmp_path):
+    cfg = replace(FAST_PRESET, hidden=(16,), demo_episodes=20, warmup_episodes=5, epsilon_decay_episodes=40,
+                  batch_size=16)
+
+    def run(name):
+        result = train(TrainSettings(order="random", seed=3, minutes=2, max_episodes=60, out_dir=tmp_path / name,
+                                     config=cfg, validate_every_s=1e9, validate_episodes=5), progress=False)
+        rows = result.metrics_path.read_text().splitlines()
+        return [",".join(r.split(",")[:8]) for r in rows]  # everything but the wall-clock columns
+
+    assert run("a") == run("b")
