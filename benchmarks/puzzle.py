@@ -1,16 +1,26 @@
 """Benchmark of the puzzle model: first cube solution, all 11,520, completion checks, assembly orders.
 
 Prints a table of medians (the machine is noisy) and ends with
-`cube: <N> solutions in <S> s; first in <M> ms`. "cold" rebuilds every table first (bitset board, symmetry
-permutations; the piece orientations stay cached), "warm" reuses them.
-Run: .venv/bin/python benchmarks/puzzle.py [--repeats 5] [--states 300] [--seed 0] [--expectimax]
+`cube: <N> solutions in <S> s; first in <M> ms`, where both S and M are COLD times:
+- "fresh process": a new Python process imports `world_model.puzzle.solver`, sleeps 50 ms (see
+  _FRESH_PROBE) and then times `first_solution(cube)`, so nothing (orientations, placements, bitset board,
+  search tables) is built yet; M on the last line is the median wall time of these runs;
+- "cold": in this process after `solver.clear_caches()` (orientations, board, search tables, symmetries);
+  S on the last line is the cold time to enumerate all solutions;
+- "warm": every table already built.
+Import time is timed in fresh processes too (`python -c 'import world_model.puzzle.solver'`), next to a bare
+`import numpy`, which is most of it.
+Run: .venv/bin/python benchmarks/puzzle.py [--repeats 5] [--fresh 7] [--states 300] [--seed 0] [--expectimax]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import random
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
@@ -33,6 +43,45 @@ def median_ms(fn: Callable[[], object], repeats: int, cold: bool) -> tuple[float
         result = fn()
         times.append((time.perf_counter() - start) * 1e3)
     return statistics.median(times), result
+
+
+# Runs in a new interpreter: wall time of the import, then wall and CPU time of the first cube solution
+# (nothing built yet). The short sleep after the import lets the scheduler pay back the import's CPU before
+# the timed part; on this shared 2-core machine it otherwise often lands a 10 ms preemption in the middle.
+_FRESH_PROBE = """
+import json, time
+start = time.perf_counter()
+from world_model.puzzle import solver
+imported = time.perf_counter()
+time.sleep(0.05)
+cube = [(x, y, z) for z in range(3) for y in range(3) for x in range(3)]
+wall, cpu = time.perf_counter(), time.process_time()
+found = solver.first_solution(cube)
+wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+assert found is not None and len(found) == 7
+print(json.dumps({"import_ms": (imported - start) * 1e3, "first_ms": wall * 1e3, "first_cpu_ms": cpu * 1e3}))
+"""
+
+
+def fresh_process_ms(runs: int) -> tuple[float, float, float]:
+    """Medians over `runs` new interpreters of (import ms, first cube solution ms, its CPU ms)."""
+    rows = []
+    for _ in range(runs):
+        out = subprocess.run([sys.executable, "-c", _FRESH_PROBE], capture_output=True, text=True, check=True)
+        rows.append(json.loads(out.stdout))
+    return tuple(
+        statistics.median(row[key] for row in rows) for key in ("import_ms", "first_ms", "first_cpu_ms")
+    )
+
+
+def process_ms(code: str, runs: int) -> float:
+    """Median wall time in ms of a whole `python -c code` process (start-up included)."""
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True)
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times)
 
 
 def played_states(n: int, rng: random.Random) -> list[tuple[int, int]]:
@@ -102,6 +151,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="runs per timing (median reported)")
     parser.add_argument(
+        "--fresh", type=int, default=7, help="new Python processes for the fresh-process timings"
+    )
+    parser.add_argument(
         "--states", type=int, default=300, help="random partial states for the completion check"
     )
     parser.add_argument("--seed", type=int, default=0)
@@ -114,18 +166,40 @@ def main() -> int:
     rng = random.Random(args.seed)
     rows: list[tuple[str, float, str]] = []
 
-    first_cold, _ = median_ms(lambda: solver.first_solution(CUBE_CELLS), args.repeats, cold=True)
+    import_ms, fresh_first, fresh_first_cpu = fresh_process_ms(args.fresh)
+    numpy_process = process_ms("import numpy", args.fresh)
+    solver_process = process_ms("import world_model.puzzle.solver", args.fresh)
+    first_cold, _ = median_ms(lambda: solver.first_solution(CUBE_CELLS), args.repeats * 4, cold=True)
     first_warm, first = median_ms(lambda: solver.first_solution(CUBE_CELLS), args.repeats * 20, cold=False)
     assert first is not None and len(first) == 7
-    rows.append(("first solution, cold (tables built)", first_cold, ""))
-    rows.append(("first solution, warm", first_warm, f"target <= {TARGETS_MS['first']:.0f} ms"))
+    rows.append(
+        (
+            f"first solution, fresh process ({args.fresh} processes)",
+            fresh_first,
+            f"target <= {TARGETS_MS['first']:.0f} ms; last line",
+        )
+    )
+    rows.append(("first solution, fresh process, CPU time", fresh_first_cpu, ""))
+    rows.append(("first solution, cold (solver.clear_caches())", first_cold, ""))
+    rows.append(("first solution, warm", first_warm, ""))
+    rows.append(("import world_model.puzzle.solver, fresh process", import_ms, "numpy included"))
+    rows.append(
+        ("process `python -c 'import world_model.puzzle.solver'`", solver_process, "start-up included")
+    )
+    rows.append(("process `python -c 'import numpy'`", numpy_process, "for comparison"))
 
-    cube = board.board_of(CUBE_CELLS)
     all_cold, _ = median_ms(lambda: solver.solution_ids(board.board_of(CUBE_CELLS)), args.repeats, cold=True)
+    cube = board.board_of(CUBE_CELLS)
     all_warm, all_ids = median_ms(lambda: solver.solution_ids(cube), args.repeats, cold=False)
     n_solutions = len(set(all_ids))
-    rows.append((f"all {n_solutions} solutions, cold (symmetry: P fixed per orbit)", all_cold, ""))
-    rows.append((f"all {n_solutions} solutions, warm", all_warm, f"target <= {TARGETS_MS['all']:.0f} ms"))
+    rows.append(
+        (
+            f"all {n_solutions} solutions, cold (symmetry: P fixed per orbit)",
+            all_cold,
+            f"target <= {TARGETS_MS['all']:.0f} ms; last line",
+        )
+    )
+    rows.append((f"all {n_solutions} solutions, warm", all_warm, ""))
     rot_ms, rot = median_ms(lambda: solver.solution_ids(cube, "rotation"), args.repeats, cold=False)
     refl_ms, refl = median_ms(
         lambda: solver.solution_ids(cube, "rotation+reflection"), args.repeats, cold=False
@@ -182,7 +256,7 @@ def main() -> int:
     print(f"{'measure':<{width}}  {'median ms':>10}  note")
     for label, ms, note in rows:
         print(f"{label:<{width}}  {ms:>10.3f}  {note}")
-    print(f"cube: {n_solutions} solutions in {all_warm / 1e3:.3f} s; first in {first_warm:.3f} ms")
+    print(f"cube: {n_solutions} solutions in {all_cold / 1e3:.3f} s; first in {fresh_first:.3f} ms")
     return 0
 
 

@@ -59,3 +59,31 @@ def orientation_rotations(cells: tuple[Cell, ...]) -> tuple[int, ...]:
     for index, rotation in enumerate(ROTATIONS):
         first.setdefault(normalize(rotate(cells, rotation)), index)
     return tuple(first.values())
+
+
+# All 24 matrices as one (24, 3, 3) array, so a cell set is rotated by all of them in one product.
+_ROTATION_STACK: np.ndarray = np.stack(ROTATIONS)
+
+
+@cache
+def orientation_array(cells: tuple[Cell, ...]) -> np.ndarray:
+    """`orientations(cells)` as one read-only int64 array of shape (orientations, cells, 3), same order."""
+    return orientation_arrays((cells,))[0]
+
+
+def orientation_arrays(cell_sets: tuple[tuple[Cell, ...], ...]) -> tuple[np.ndarray, ...]:
+    """`orientation_array` of several cell sets of one size, all rotated, normalised and sorted in one go."""
+    arr = np.asarray(cell_sets, dtype=np.int64).reshape(len(cell_sets), -1, 3)
+    n = arr.shape[1]
+    rotated = arr[:, None] @ _ROTATION_STACK.transpose(0, 2, 1)  # (sets, 24, n, 3)
+    rotated -= rotated.min(axis=2, keepdims=True)
+    span = int(rotated.max()) + 1 if rotated.size else 1
+    # One integer per cell that sorts like the (x, y, z) tuple, so sorted keys are `normalize`d cells.
+    keys = np.sort((rotated[..., 0] * span + rotated[..., 1]) * span + rotated[..., 2], axis=-1)
+    out = []
+    for rows in keys.tolist():
+        distinct = np.array(list(dict.fromkeys(map(tuple, rows))), dtype=np.int64).reshape(-1, n)
+        shapes = np.stack((distinct // (span * span), distinct // span % span, distinct % span), axis=-1)
+        shapes.setflags(write=False)
+        out.append(shapes)
+    return tuple(out)

@@ -32,10 +32,9 @@ _FIXED_PIECE = PIECE_LETTERS.index("P")
 def _tables(board: Board, skip_piece: int | None) -> list[list[tuple[int, int, int]]]:
     """Per cell, the (piece bit, mask, id) of the placements whose lowest cell it is."""
     tables: list[list[tuple[int, int, int]]] = [[] for _ in range(board.n_cells)]
-    for pid, mask in enumerate(board.masks):
-        piece = board.piece_of[pid]
+    for pid, (piece, mask, low) in enumerate(zip(board.piece_of, board.masks, board.lowest, strict=True)):
         if piece != skip_piece:
-            tables[(mask & -mask).bit_length() - 1].append((1 << piece, mask, pid))
+            tables[low].append((1 << piece, mask, pid))
     return tables
 
 
@@ -103,13 +102,14 @@ class _Orbit:
 def _orbits(board: Board, group: tuple[Symmetry, ...]) -> list[_Orbit]:
     seen: set[int] = set()
     orbits = []
+    permutations = [placement_permutation(board, g) for g in group]
     for pid in board.ids_of_piece[_FIXED_PIECE]:
         if pid in seen:
             continue
         members: dict[int, Symmetry] = {}
         stabilizer = []
-        for g in group:
-            image = placement_permutation(board, g)[pid]
+        for g, permutation in zip(group, permutations, strict=True):
+            image = permutation[pid]
             members.setdefault(image, g)
             if image == pid:
                 stabilizer.append(g)
@@ -245,10 +245,19 @@ def completable(occupancy_bits: int, remaining_pieces_mask: int, buildable: bool
 
 
 def clear_caches() -> None:
-    """Forget every table built from a figure (boards, search tables, symmetries), e.g. to time cold runs."""
-    from world_model.puzzle import board, symmetry
+    """Forget every table built so far (piece orientations, boards, search tables, symmetries), so the next
+    call starts as in a fresh process, e.g. to time cold runs."""
+    from world_model.puzzle import board, placements, rotations, symmetry
 
-    board.board_for.cache_clear()
+    for cached in (
+        rotations.orientations,
+        rotations.orientation_rotations,
+        rotations.orientation_array,
+        placements.orientation_table,
+        board.board_for,
+        board._cell_positions,
+        symmetry._figure_symmetries,
+        symmetry.placement_permutation,
+    ):
+        cached.cache_clear()
     _TABLES.clear()
-    symmetry._figure_symmetries.cache_clear()
-    symmetry.placement_permutation.cache_clear()

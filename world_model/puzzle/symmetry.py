@@ -11,7 +11,7 @@ from functools import cache
 
 import numpy as np
 
-from world_model.puzzle.board import Board
+from world_model.puzzle.board import Board, position_masks
 from world_model.puzzle.pieces import PIECE_LETTERS
 from world_model.puzzle.placements import Cell
 from world_model.puzzle.rotations import ROTATIONS
@@ -57,22 +57,25 @@ def figure_symmetries(cells: Iterable[Cell], reflections: bool = False) -> tuple
 
 @cache
 def _figure_symmetries(figure: frozenset[Cell], reflections: bool) -> tuple[Symmetry, ...]:
+    if not figure:
+        return ()
+    mats = _matrices(reflections)
     arr = np.array(sorted(figure), dtype=np.int64)
     lo = arr.min(axis=0)
-    found = []
-    for m, proper in _matrices(reflections):
-        image = arr @ m.T
-        offset = lo - image.min(axis=0)
-        moved = {tuple(int(v) for v in row) for row in image + offset}
-        if moved == figure:
-            found.append(
-                Symmetry(
-                    tuple(tuple(int(v) for v in row) for row in m),
-                    tuple(int(v) for v in offset),
-                    proper,
-                )
-            )
-    return tuple(found)
+    size = arr.max(axis=0) - lo + 1
+    strides = np.array((size[1] * size[2], size[2], 1), dtype=np.int64)
+    # All images at once; an image is the figure when, moved back into the figure's box, its cell keys
+    # sorted are the figure's own.
+    images = arr[None] @ np.stack([m for m, _ in mats]).transpose(0, 2, 1)  # (g, n, 3)
+    offsets = lo - images.min(axis=1)
+    moved = images + offsets[:, None, :] - lo
+    in_box = ((moved >= 0) & (moved < size)).all(axis=(1, 2))
+    keys = np.sort(moved @ strides, axis=1)
+    same = in_box & (keys == np.sort((arr - lo) @ strides)).all(axis=1)
+    return tuple(
+        Symmetry(tuple(map(tuple, mats[i][0].tolist())), tuple(offsets[i].tolist()), mats[i][1])
+        for i in np.flatnonzero(same).tolist()
+    )
 
 
 @cache
@@ -80,18 +83,10 @@ def placement_permutation(board: Board, symmetry: Symmetry) -> tuple[int, ...]:
     """For each placement id of the board, the id of its image under a symmetry of the figure."""
     positions = {c: i for i, c in enumerate(board.cells)}
     try:
-        cell_image = [positions[symmetry.apply(c)] for c in board.cells]
+        cell_image = np.array([positions[symmetry.apply(c)] for c in board.cells], dtype=np.int64)
     except KeyError:
         raise ValueError(f"{symmetry} is not a symmetry of this figure") from None
-    by_mask = {(board.piece_of[i], m): i for i, m in enumerate(board.masks)}
-    letters = PIECE_LETTERS
-    piece_image = [letters.index(symmetry.letter(letter)) for letter in letters]
-    image = []
-    for pid, mask in enumerate(board.masks):
-        moved = 0
-        while mask:
-            low = mask & -mask
-            moved |= 1 << cell_image[low.bit_length() - 1]
-            mask ^= low
-        image.append(by_mask[(piece_image[board.piece_of[pid]], moved)])
-    return tuple(image)
+    piece_image = np.array([PIECE_LETTERS.index(symmetry.letter(letter)) for letter in PIECE_LETTERS])
+    rows = board.rows
+    moved = position_masks(cell_image[rows.positions], board.n_cells)
+    return tuple(board.ids_of_masks(piece_image[rows.piece].tolist(), moved))
