@@ -33,9 +33,12 @@ def interpolate_poses(start: np.ndarray, end: np.ndarray, linear_step: float = L
     distance = float(np.linalg.norm(end[:3, 3] - start[:3, 3]))
     angle = rotation_angle(start[:3, :3].T @ end[:3, :3])
     n = max(1, int(math.ceil(max(distance / linear_step, angle / angular_step))))
-    slerp = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([start[:3, :3], end[:3, :3]])))
     fractions = np.linspace(0.0, 1.0, n + 1)
-    rotations = slerp(fractions).as_matrix()
+    if angle < 1e-12:  # a pure translation (every approach, descent and retreat here): no slerp needed
+        rotations = np.repeat(start[None, :3, :3], n + 1, axis=0)
+    else:
+        slerp = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([start[:3, :3], end[:3, :3]])))
+        rotations = slerp(fractions).as_matrix()
     poses = []
     for f, r in zip(fractions, rotations, strict=True):
         pose = np.eye(4)

@@ -5,8 +5,8 @@ Steps of one transfer: joint move to above the pick, straight descent, close, st
 above the place, straight descent, open, straight retreat. A plan is a list of transfers (regrasps first,
 then the insertion). The guarded planner tries, per key pose, every IK branch (nearest first), splits a
 joint move through an intermediate waypoint when every direct one fails, and falls back to sequences with
-more regrasps when a shorter one cannot be executed. `plan_naive` is the baseline: first IK solution, no
-guard, no collision checks, no regrasp, first grasp, hardware limits only.
+more regrasps when a shorter one cannot be executed. `plan_naive` is the baseline: one IK solution (the nearest
+to the current joints), no guard, no collision checks, no regrasp, first grasp, hardware limits only.
 """
 
 from __future__ import annotations
@@ -427,7 +427,7 @@ def _by_preference(grasps: tuple[Grasp, ...]) -> list[Grasp]:
 
 # --- the baseline -----------------------------------------------------------------------------------------
 def plan_naive(task: PickPlaceTask, kin: M0609Kinematics, layout: CellLayout = DEFAULT_LAYOUT) -> PickPlacePlan:
-    """Baseline: first IK solution of each pose, first grasp, no guard, no collision checks, no regrasp.
+    """Baseline: the nearest IK solution of each pose, first grasp, no guard, no collision checks, no regrasp.
     `kin` should carry the hardware limits only (zero software margins)."""
     started = time.perf_counter()
     letter, target = task.piece.letter, task.target
@@ -447,10 +447,10 @@ def plan_naive(task: PickPlaceTask, kin: M0609Kinematics, layout: CellLayout = D
     segments: list[MotionSegment] = []
     half_open, half_closed = grasp.width / 2 + RELEASE_GAP, grasp.width / 2
     for label, pose, half, holding in (("pick", pick, half_open, False), ("place", place, half_closed, True)):
-        solutions = kin.ik(_lifted(pose))
+        solutions = kin.ik(_lifted(pose), reference_q=q)
         if not solutions:
             return PickPlacePlan(False, f"no IK above {label}", planning_time=time.perf_counter() - started)
-        q_above = solutions[0].q
+        q_above = min(solutions, key=lambda s: float(np.sum(np.abs(s.q - q)))).q  # nearest: one solution
         line = straight_line(kin, q_above, pose)
         if not line.ok:
             return PickPlacePlan(False, f"{label} descent: {line.reason}", planning_time=time.perf_counter() - started)
