@@ -46,7 +46,7 @@ class DetectionSettings:
     xy_min: tuple[float, float] = (-1.0, -1.0)
     xy_max: tuple[float, float] = (1.0, 1.0)
     min_segment_points: int = 60
-    max_fit_points: int = 400
+    max_fit_points: int = 300
     hypotheses_to_fit: int = 6
     min_inlier_fraction: float = 0.8
     min_coverage: float = 0.5
@@ -136,11 +136,13 @@ def detect_pieces(
     if letters is not None:
         models = {k: v for k, v in models.items() if k in set(letters)}
     points, colors, cameras = fuse_views(views, settings.stride)
+    in_area = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
+    points = points[in_area]
+    colors = None if colors is None else colors[in_area]
     plane = fit_table_plane(points)
     on_table, above = split_table(points, plane, settings.table_clearance)
-    in_area = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
-    above &= in_area & (plane.height(points) < settings.max_height)
-    table = table_raster(points[on_table & in_area][::2], plane)
+    above &= plane.height(points) < settings.max_height
+    table = table_raster(points[on_table][::2], plane)
     segments = segment_objects(points[above], None if colors is None else colors[above],
                                min_points=settings.min_segment_points)
 

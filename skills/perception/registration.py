@@ -34,8 +34,8 @@ class ModelFit:
 class RegistrationSettings:
     """kiss-icp parameters for fitting one piece (metres)."""
 
-    voxel_size: float = 0.005
-    max_points_per_voxel: int = 12
+    voxel_size: float = 0.004
+    max_points_per_voxel: int = 6
     max_iterations: int = 50
     convergence: float = 1e-4
     correspondence_distance: float = 0.008

@@ -164,8 +164,8 @@ def check_placement(
     seed: int = 0,
 ) -> PlacementCheck:
     """Register the placed piece's model, starting from its planned pose, to the points near its planned cubes
-    (within `search_margin`, so a slipped piece is still found), leaving out the table and the surfaces of
-    the pieces already in `other_cells` (figure cells), and compare the result with the plan."""
+    (within `search_margin`, so a slipped piece is still found), leaving out the table, the fixture and the
+    surfaces of the pieces already in `other_cells` (figure cells), and compare the result with the plan."""
     model = piece_model(letter, layout.cube_size)
     s = layout.cube_size
     frame = figure_frame(views, layout) if frame is None else frame
@@ -175,7 +175,8 @@ def check_placement(
     for centre in model.cell_centers():
         near |= np.all(np.abs(local - centre) <= s / 2 + search_margin, axis=1)
     in_figure = apply(invert(frame), points)
-    keep = near & (in_figure[:, 2] > 0.002)
+    # Above the table, and not on the fixture along the figure's -x and -y sides.
+    keep = near & (in_figure[:, 2] > 0.002) & np.all(in_figure[:, :2] > 0.001, axis=1)
     for cell in other_cells:
         centre = (np.asarray(cell, dtype=float) + 0.5) * s
         keep &= ~np.all(np.abs(in_figure - centre) <= s / 2 + 0.0015, axis=1)

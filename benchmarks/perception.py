@@ -1,0 +1,210 @@
+"""Perception on randomised simulated scenes (drivers.sim: the paper's domain randomisation, 2 mm depth noise).
+
+Per scene: a fresh seeded episode; hand-eye calibration from 12 robot poses (Tsai-Lenz; the board images are
+rendered synthetically from the camera's true pose, since the cell has no chessboard); wrist views of the
+staging area (5-frame bursts, filtered), each view's believed pose perturbed by an arm pose error
+(1.5 mm, 0.2 deg per axis, standard deviation) that multi-view registration must remove; then detection:
+identification and 6-D pose of the seven pieces. Every `--assembly-every`-th scene also builds a random
+partial assembly (pieces set straight into the figure) and verifies it: occupancy of the 27 cells and the
+pose error of the last piece placed. Ground truth is read by this script only, to score.
+
+Prints medians (the machine is shared and noisy) and ends with
+`identification <a>%; pose median <p> mm <q> deg; <t> ms per view`, where ms per view is the detection cost
+(filtering the burst, table removal, segmentation, identification and registration of every piece) divided
+by the number of views; multi-view map registration is timed on its own line.
+Usage: python benchmarks/perception.py [--scenes 200] [--views 4] [--assembly-every 4] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "perception"))
+
+import numpy as np  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from scene_render import placed_cells, placed_pose, random_partial_assembly  # noqa: E402
+from sim_harness import STAGING_CENTRE, SimCell, orbit_poses  # noqa: E402
+from skills.perception.calibration import hand_eye_error  # noqa: E402
+from skills.perception.cloud import view_points  # noqa: E402
+from skills.perception.depth_filter import clean_burst  # noqa: E402
+from skills.perception.detection import DetectionSettings, detect_pieces  # noqa: E402
+from skills.perception.multiview import register_views  # noqa: E402
+from skills.perception.piece_models import piece_model, symmetric_rotation_error  # noqa: E402
+from skills.perception.rigid import apply, from_rotvec, make_transform  # noqa: E402
+from skills.perception.verification import CellState, cell_occupancy, check_placement  # noqa: E402
+from skills.perception.views import DepthView  # noqa: E402
+from world_model.cell_layout import DEFAULT_LAYOUT  # noqa: E402
+
+ARM_POSE_ERROR = (0.0015, np.radians(0.2))
+IDENTIFIED_WITHIN = 0.010  # a detection counts as the right piece if its centroid is this close (m)
+ASSEMBLY_AZIMUTHS = (150.0, 210.0, 270.0, 330.0)
+ALL_CELLS = [(i, j, k) for i in range(3) for j in range(3) for k in range(3)]
+_STAGING = DEFAULT_LAYOUT.staging
+# The perceive skill knows which area it looks at: the staging area and a 3 cm margin.
+STAGING_SETTINGS = DetectionSettings(
+    xy_min=(_STAGING.center[0] - _STAGING.size[0] / 2 - 0.03, _STAGING.center[1] - _STAGING.size[1] / 2 - 0.03),
+    xy_max=(_STAGING.center[0] + _STAGING.size[0] / 2 + 0.03, _STAGING.center[1] + _STAGING.size[1] / 2 + 0.03),
+)
+
+
+def capture(cell: SimCell, poses, mounting) -> tuple[list[DepthView], list[np.ndarray], float]:
+    """Bursts from each reachable pose: filtered views, the true camera poses, and the filtering time (s)."""
+    views, truths, filtering = [], [], 0.0
+    for pose in poses:
+        if not cell.move_flange(pose @ np.linalg.inv(mounting)):
+            continue
+        frames = [cell.sim.camera.capture() for _ in range(5)]
+        start = time.perf_counter()
+        depth, rgb = clean_burst([f.depth for f in frames], [f.rgb for f in frames])
+        filtering += time.perf_counter() - start
+        flange = cell.flange_pose()
+        views.append(DepthView(depth, rgb, cell.sim.camera.intrinsics, flange @ mounting))
+        truths.append(flange @ cell.true_mounting())
+    return views, truths, filtering
+
+
+def registration_rms(views, truths) -> float:
+    """RMS distance (m) between where the views put their points and where the points truly are."""
+    squared = []
+    for view, truth in zip(views, truths, strict=True):
+        local = view_points(replace(view, camera_to_base=np.eye(4)), 6)[0]
+        squared.append(np.sum((apply(view.camera_to_base, local) - apply(truth, local)) ** 2, axis=1))
+    return float(np.sqrt(np.mean(np.concatenate(squared))))
+
+
+def perturb(views, rng):
+    """Each view after the first gets an arm pose error (the first anchors the map)."""
+    out = [views[0]]
+    for view in views[1:]:
+        error = make_transform(from_rotvec(rng.normal(0, ARM_POSE_ERROR[1], 3)), rng.normal(0, ARM_POSE_ERROR[0], 3))
+        out.append(replace(view, camera_to_base=error @ view.camera_to_base))
+    return out
+
+
+def verify_assembly(cell: SimCell, mounting, rng, stats) -> None:
+    """Build a random partial assembly, look at it, and score occupancy and the last piece's pose check."""
+    plan = random_partial_assembly(rng, int(rng.integers(1, 7)))
+    # The episode's table is off its nominal height: the figure sits on the real table.
+    on_table = make_transform(np.eye(3), [0.0, 0.0, cell.table_z() - DEFAULT_LAYOUT.table_height])
+    for letter, orientation, anchor in plan:
+        cell.set_piece_pose(letter, on_table @ placed_pose(letter, orientation, anchor))
+    centre = np.array([*DEFAULT_LAYOUT.cell_center((1, 1, 1))[:2], cell.table_z()])
+    views, _, _ = capture(cell, orbit_poses(centre, 5, distance=0.45, azimuths=ASSEMBLY_AZIMUTHS), mounting)
+    filled = set().union(*(placed_cells(letter, o, a) for letter, o, a in plan))
+    states = cell_occupancy(views, ALL_CELLS)
+    for c in ALL_CELLS:
+        predicted = states[c] in (CellState.FILLED, CellState.FILLED_BELOW)
+        stats["cells"] += 1
+        stats["cells_right"] += int(predicted == (c in filled) and states[c] is not CellState.HIDDEN)
+    letter, orientation, anchor = plan[-1]
+    planned = on_table @ placed_pose(letter, orientation, anchor)
+    others = set().union(*(placed_cells(p, o, a) for p, o, a in plan[:-1]))
+    check = check_placement(views, letter, planned, others)
+    stats["placement_position"].append(check.position_error)
+    stats["placement_rotation"].append(check.rotation_error)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", type=int, default=200, help="randomised scenes (default 200)")
+    parser.add_argument("--views", type=int, default=4, help="wrist views of the staging area per scene")
+    parser.add_argument("--assembly-every", type=int, default=4, help="verify a partial assembly every N scenes")
+    parser.add_argument("--seed", type=int, default=0, help="first scene seed")
+    args = parser.parse_args()
+    if args.scenes < 1 or args.views < 1 or args.assembly_every < 1:
+        print("error: --scenes, --views and --assembly-every must be >= 1", file=sys.stderr)
+        return 2
+
+    pieces_total = identified = 0
+    position, rotation = [], []
+    hand_eye_t, hand_eye_r = [], []
+    rms_before, rms_after = [], []
+    detect_ms, detect_cpu_ms, register_ms = [], [], []
+    assembly = {"cells": 0, "cells_right": 0, "placement_position": [], "placement_rotation": []}
+    kinematics = None
+    for seed in tqdm(range(args.seed, args.seed + args.scenes), desc="scenes", unit="scene"):
+        rng = np.random.default_rng(seed)
+        cell = SimCell.create(seed, kinematics=kinematics)
+        kinematics = cell.kinematics
+        try:
+            calibration = cell.hand_eye(rng)
+            t_err, r_err = hand_eye_error(calibration.camera_to_flange, cell.true_mounting())
+            hand_eye_t.append(t_err)
+            hand_eye_r.append(r_err)
+            mounting = calibration.camera_to_flange
+            centre = np.array([*STAGING_CENTRE[:2], cell.table_z()])
+            views, truths, filtering = capture(cell, orbit_poses(centre, args.views), mounting)
+            believed = perturb(views, rng)
+            start = time.perf_counter()
+            registered = register_views(believed)
+            register_ms.append((time.perf_counter() - start) * 1000 / len(views))
+            rms_before.append(registration_rms(believed, truths))
+            rms_after.append(registration_rms(registered.views, truths))
+            start, cpu = time.perf_counter(), time.process_time()
+            result = detect_pieces(registered.views, STAGING_SETTINGS)
+            detect_ms.append((time.perf_counter() - start + filtering) * 1000 / len(views))
+            detect_cpu_ms.append((time.process_time() - cpu + filtering) * 1000 / len(views))
+            truth = cell.piece_poses()
+            found = {d.letter: d for d in result.detections}
+            for letter, pose in truth.items():
+                pieces_total += 1
+                d = found.get(letter)
+                if d is None or np.linalg.norm(d.pose[:3, 3] - pose[:3, 3]) > IDENTIFIED_WITHIN:
+                    continue
+                identified += 1
+                position.append(float(np.linalg.norm(d.pose[:3, 3] - pose[:3, 3])))
+                rotation.append(symmetric_rotation_error(piece_model(letter), pose[:3, :3], d.pose[:3, :3]))
+            if (seed - args.seed) % args.assembly_every == 0:
+                verify_assembly(cell, mounting, rng, assembly)
+        finally:
+            cell.close()
+
+    mm, deg = 1000.0, np.degrees(1.0)
+    accuracy = 100.0 * identified / max(1, pieces_total)
+    pos, rot = np.asarray(position) * mm, np.asarray(rotation) * deg
+    print(f"\nperception benchmark: {args.scenes} scenes, {args.views} views each, seeds {args.seed}..")
+    print(f"{'metric':44s} {'median':>9s} {'p95':>9s} {'target':>12s}")
+    print(f"{'identification (pieces right / all)':44s} {accuracy:8.2f}% {'':>9s} {'100 %':>12s}"
+          f"   ({identified}/{pieces_total})")
+    print(f"{'position error (mm)':44s} {np.median(pos):9.3f} {np.percentile(pos, 95):9.3f} {'<= 1 mm':>12s}")
+    print(f"{'orientation error mod symmetry (deg)':44s} {np.median(rot):9.3f} {np.percentile(rot, 95):9.3f}"
+          f" {'<= 2 deg':>12s}")
+    print(f"{'hand-eye translation error (mm)':44s} {np.median(hand_eye_t) * mm:9.3f} "
+          f"{np.percentile(hand_eye_t, 95) * mm:9.3f} {'<= 1 mm':>12s}")
+    print(f"{'hand-eye rotation error (deg)':44s} {np.median(hand_eye_r) * deg:9.4f} "
+          f"{np.percentile(hand_eye_r, 95) * deg:9.4f} {'<= 0.5 deg':>12s}")
+    print(f"{'map RMS before registration (mm)':44s} {np.median(rms_before) * mm:9.3f} "
+          f"{np.percentile(rms_before, 95) * mm:9.3f} {'':>12s}")
+    print(f"{'map RMS after registration (mm)':44s} {np.median(rms_after) * mm:9.3f} "
+          f"{np.percentile(rms_after, 95) * mm:9.3f} {'<= 1 mm':>12s}")
+    print(f"{'detection ms per view':44s} {np.median(detect_ms):9.1f} {np.percentile(detect_ms, 95):9.1f}"
+          f" {'<= 50 ms':>12s}")
+    print(f"{'  the same in CPU time of this process (ms)':44s} {np.median(detect_cpu_ms):9.1f} "
+          f"{np.percentile(detect_cpu_ms, 95):9.1f}")
+    print(f"{'map registration ms per view':44s} {np.median(register_ms):9.1f} "
+          f"{np.percentile(register_ms, 95):9.1f} {'':>12s}")
+    if assembly["cells"]:
+        occupancy = 100.0 * assembly["cells_right"] / assembly["cells"]
+        placed_p = np.asarray(assembly["placement_position"]) * mm
+        placed_r = np.asarray(assembly["placement_rotation"]) * deg
+        print(f"{'cell occupancy accuracy (partial assemblies)':44s} {occupancy:8.2f}% {'':>9s} {'100 %':>12s}"
+              f"   ({assembly['cells_right']}/{assembly['cells']} cells, {len(placed_p)} assemblies)")
+        print(f"{'placed piece position error vs plan (mm)':44s} {np.median(placed_p):9.3f} "
+              f"{np.percentile(placed_p, 95):9.3f}")
+        print(f"{'placed piece rotation error vs plan (deg)':44s} {np.median(placed_r):9.3f} "
+              f"{np.percentile(placed_r, 95):9.3f}")
+    print(f"identification {accuracy:.1f}%; pose median {np.median(pos):.2f} mm {np.median(rot):.2f} deg; "
+          f"{np.median(detect_ms):.0f} ms per view")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
