@@ -14,6 +14,7 @@ import os
 import statistics
 import sys
 import time
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,14 +24,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
-from drivers.interfaces import JointTrajectory, MotionStatus  # noqa: E402
+from drivers.interfaces import DriverError, JointTrajectory, MotionStatus  # noqa: E402
 from drivers.sim import SimBackend, make_sim  # noqa: E402
 from drivers.sim.m0609_model import VELOCITY_LIMITS  # noqa: E402
 from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name  # noqa: E402
 from world_model.robot.tooling import RG2  # noqa: E402
 
 TICK = 0.01  # s per runner tick
-APPROACH_HEIGHT = 0.06  # m above the grasp/place height
+TRAVEL_HEIGHT = 0.16  # m of TCP above the table for every sideways move: the fingertips clear a 75 mm piece
 LINE_SPEED = 0.15  # m/s for the vertical moves
 JOINT_SPEED_FRACTION = 0.5
 FINGER_CLEARANCE = 0.012  # m each side when opening before a grasp
@@ -123,6 +124,7 @@ class Harness:
         from world_model.robot.kinematics import M0609Kinematics
 
         self.sim = backend
+        self.travel_z = backend.ground_truth().table_z + TRAVEL_HEIGHT
         self.arm = arm or backend.arm
         self.gripper = gripper or backend.gripper
         self.kin = M0609Kinematics()
@@ -174,28 +176,29 @@ class Harness:
         self.arm.move_line([tcp], LINE_SPEED)
         return self.wait_arm()
 
+    def at_travel_height(self, pose: np.ndarray) -> np.ndarray:
+        """The same pose lifted to the travel height."""
+        lifted = pose.copy()
+        lifted[2, 3] = self.travel_z
+        return lifted
+
     def pick(self, letter: str) -> tuple[bool, np.ndarray]:
-        """Grasp and lift a piece; returns (holding, pose of the piece in the TCP frame)."""
+        """Grasp a piece and lift it to the travel height; returns (holding, pose of the piece in the TCP frame)."""
         gt = self.sim.ground_truth()
         s = gt.domain.pieces[letter].cube_size
         grasp = plan_top_grasp(letter, gt.piece_poses[letter], s)
-        above = grasp.tcp.copy()
-        above[2, 3] += APPROACH_HEIGHT
         self.gripper.open(min(grasp.width + 2 * FINGER_CLEARANCE, RG2.stroke_max))
-        if not self.move_to(above):
+        if not self.move_to(self.at_travel_height(grasp.tcp)):
             return False, np.eye(4)
         self.wait_gripper()
-        actual = self.arm.tcp_pose() if hasattr(self.arm, "tcp_pose") else above
-        down = actual.copy()
+        down = self.arm.tcp_pose()
         down[2, 3] = grasp.tcp[2, 3]
         if not self.line_to(down):
             return False, np.eye(4)
         self.gripper.grip(max(grasp.width - 0.015, 0.0), GRIP_FORCE)
         self.wait_gripper()
         self.wait(lambda: False, 0.15)  # let the force law settle before lifting
-        up = down.copy()
-        up[2, 3] += APPROACH_HEIGHT
-        self.line_to(up)
+        self.line_to(self.at_travel_height(down))
         self.wait(lambda: False, 0.1)
         # Where the piece ended up in the hand (it may pivot a little as it leaves the table).
         gt = self.sim.ground_truth()
@@ -203,17 +206,13 @@ class Harness:
         return self.gripper.object_detected(), in_tool
 
     def place(self, letter: str, target: np.ndarray, in_tool: np.ndarray) -> bool:
-        """Carry the held piece above `target` (a resting piece pose), lower it, release, retract."""
+        """Carry the held piece over `target` (a resting piece pose), lower it, release, lift back up."""
         tcp_place = target @ np.linalg.inv(in_tool)
         tcp_place[2, 3] += PLACE_CLEARANCE
-        above = tcp_place.copy()
-        above[2, 3] += APPROACH_HEIGHT
-        ok = self.move_to(above, allow_flip=False) and self.line_to(tcp_place)
+        ok = self.move_to(self.at_travel_height(tcp_place), allow_flip=False) and self.line_to(tcp_place)
         self.gripper.open(min(self.gripper.width() + 2 * FINGER_CLEARANCE, RG2.stroke_max))
         self.wait_gripper()
-        retract = self.arm.tcp_pose()
-        retract[2, 3] += APPROACH_HEIGHT
-        self.line_to(retract)
+        self.line_to(self.at_travel_height(self.arm.tcp_pose()))
         return ok
 
     def placed_within_tolerance(self, letter: str, target: np.ndarray) -> bool:
@@ -261,20 +260,34 @@ def episode_targets(gt, rng: np.random.Generator, max_turn: float = np.deg2rad(2
     return targets
 
 
-def pick_place_episode(seed: int) -> tuple[int, int]:
-    """Move every piece of a randomised episode to its target; returns (pieces placed within tolerance, 7)."""
+def pick_place_episode(seed: int) -> tuple[int, int, Counter]:
+    """Move every piece of a randomised episode to its target.
+
+    Returns (pieces placed within tolerance, 7, why the others failed)."""
     sim = make_sim(seed)
     harness = Harness(sim)
     targets = episode_targets(sim.ground_truth(), np.random.default_rng([seed, 7]))
     placed = 0
+    failures: Counter = Counter()
     for letter in PIECE_LETTERS:
         target = targets[letter]
-        holding, in_tool = harness.pick(letter)
-        if holding:
+        try:
+            holding, in_tool = harness.pick(letter)
+            if not holding:
+                failures["not held after the grip"] += 1
+                harness.gripper.open()
+                continue
             harness.place(letter, target, in_tool)
-            placed += harness.placed_within_tolerance(letter, target)
+        except (RuntimeError, DriverError) as err:  # no grasp / no IK / refused motion: a failed placement
+            failures[str(err).split(" at ")[0].split(":")[0]] += 1
+            harness.gripper.open()
+            continue
+        if harness.placed_within_tolerance(letter, target):
+            placed += 1
+        else:
+            failures["placed outside 5 mm / 5 deg"] += 1
     sim.close()
-    return placed, len(PIECE_LETTERS)
+    return placed, len(PIECE_LETTERS), failures
 
 
 def slip_episode(seed: int) -> bool:
@@ -289,9 +302,7 @@ def slip_episode(seed: int) -> bool:
     letter = PIECE_LETTERS[seed % len(PIECE_LETTERS)]
     target = episode_targets(sim.ground_truth(), np.random.default_rng([seed, 7]))[letter]
     harness.pick(letter)
-    above = target.copy()
-    above[2, 3] += APPROACH_HEIGHT + 0.05
-    harness.move_to(top_down_pose(above[:3, 3], 0.0))
+    harness.move_to(top_down_pose(harness.at_travel_height(target)[:3, 3], 0.0))
     harness.wait(lambda: sim.ground_truth().piece_speeds[letter] < 0.005, 1.0)
     gt = sim.ground_truth()
     on_table = gt.piece_poses[letter][2, 3] < gt.table_z + 3 * gt.domain.pieces[letter].cube_size
@@ -344,10 +355,12 @@ def main(argv: list[str] | None = None) -> int:
     frame, frame_cpu = frame_ms()
     success = 0
     pieces_ok = 0
+    failures: Counter = Counter()
     for seed in tqdm(range(args.runs), desc="pick-place", file=sys.stderr):
-        placed, total = pick_place_episode(seed)
+        placed, total, why = pick_place_episode(seed)
         pieces_ok += placed
         success += placed == total
+        failures += why
     drops = sum(slip_episode(seed) for seed in tqdm(range(args.slip_runs), desc="slip", file=sys.stderr))
     load = os.getloadavg()[0]
     print(f"{'machine load (1 min average) / CPU cores':45s} {load:5.1f} / {os.cpu_count()}")
@@ -357,6 +370,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'RGB-D frame, CPU ms (median of 30)':45s} {frame_cpu:8.1f}")
     print(f"{'pick-place episodes, all 7 pieces placed':45s} {success:5d}/{args.runs}")
     print(f"{'pieces placed within 5 mm / 5 deg':45s} {pieces_ok:5d}/{args.runs * 7}")
+    for reason, count in failures.most_common():
+        print(f"{'  failed piece: ' + reason:45s} {count:5d}")
     print(f"{'injected transport slips that dropped the piece':45s} {drops:5d}/{args.slip_runs}")
     print(f"physics {speed:.1f}x real time; frame {frame:.1f} ms; pick-place {success}/{args.runs}")
     return 0
