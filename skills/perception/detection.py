@@ -40,7 +40,7 @@ class DetectionSettings:
     """Tunable thresholds of the detection pipeline (metres unless stated)."""
 
     cube_size: float = DEFAULT_LAYOUT.cube_size
-    stride: int = 3  # use every stride-th pixel in each direction
+    stride: int = 4  # use every stride-th pixel in each direction
     table_clearance: float = 0.004
     max_height: float = 0.12
     xy_min: tuple[float, float] = (-1.0, -1.0)
