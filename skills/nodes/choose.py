@@ -1,0 +1,112 @@
+"""ChoosePlacement (the shipped masked DQN) and ExactPlacement (the constrained exact planner, for a Fallback).
+
+Both respect the graspable predicate: only placements a top-down transfer can reach from the piece's resting
+pose, with room for the fingers, that leave the rest of the figure buildable with the remaining pieces.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from skills.nodes.base import ASSEMBLY_IN, CELL, FAILURES_IO, PIECES_IN, PLAN_IO, cell_of, report
+from skills.nodes.geometry import RestingGrid, resting_grid
+from skills.nodes.sequence import first_steps, plan_sequence
+from trees.engine import Param, Port, Status, SyncAction, register_node
+from world_model.state import AssemblySection, PieceLocation, PiecesSection, PlacementChoice, PlanSection
+
+SUCCESS, FAILURE = Status.SUCCESS, Status.FAILURE
+
+
+def table_grids(pieces: PiecesSection, assembly: AssemblySection, table_z: float) -> dict[str, RestingGrid]:
+    """Resting grids of the pieces on the table that are still to be placed."""
+    placed = set(assembly.placed_letters)
+    return {k: resting_grid(e.cube_centres, e.cube_size, table_z) for k, e in pieces.estimates.items()
+            if e.location is PieceLocation.ON_TABLE and k not in placed}
+
+
+def feasible_first_steps(assembly: AssemblySection, grids: dict[str, RestingGrid], layout, rejected) -> list:
+    """(letter, cells) first steps that keep a full constrained build possible, lowest first."""
+    placed = [(p.letter, p.cells) for p in assembly.placed]
+    return first_steps(assembly.figure_cells, placed, grids, layout, rejected)
+
+
+class _Chooser(SyncAction):
+    PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IN, PIECES_IN, PLAN_IO, FAILURES_IO)
+
+    def _grids(self) -> dict[str, RestingGrid]:
+        cell = cell_of(self)
+        return table_grids(self.read("pieces"), self.read("assembly"), cell.layout.table_height)
+
+    def _choose(self, plan: PlanSection, letter: str, cells, chooser: str, action: int = -1) -> Status:
+        plan.placement = PlacementChoice(letter, tuple(cells), chooser, action)
+        plan.grasp = None
+        return SUCCESS
+
+
+@register_node
+class ExactPlacement(_Chooser):
+    """Chooses the next placement with the exact constrained planner (a complete build order must exist)."""
+
+    def execute(self) -> Status:
+        """Write world.plan.placement, or record a sequence failure."""
+        assembly, plan = self.read("assembly"), self.read("plan")
+        grids = self._grids()
+        layout = cell_of(self).layout
+        placed = [(p.letter, p.cells) for p in assembly.placed]
+        order = plan_sequence(assembly.figure_cells, placed, grids, layout, veto=plan.rejected)
+        if not order:
+            report(self, "no_legal_placement",
+                   f"no top-down build order for the remaining pieces {sorted(grids)} from their resting poses")
+            return FAILURE
+        letter, cells = order[0]
+        return self._choose(plan, letter, cells, "exact")
+
+
+@register_node
+class ChoosePlacement(_Chooser):
+    """Chooses the next placement with the shipped masked DQN (cube only), masked by the graspable predicate."""
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (
+        Param("checkpoint", str, "", doc="policy checkpoint (empty: the shipped one)"),
+    )
+
+    def execute(self) -> Status:
+        """Write world.plan.placement, or FAILURE (the Fallback then asks the exact planner)."""
+        from world_model.puzzle.action_space import N_ACTIONS, cells_mask, encode
+        from world_model.puzzle.completion import pieces_mask
+        from world_model.puzzle.figure import CUBE
+        from world_model.puzzle.pieces import piece_by_name
+        from world_model.puzzle.rotations import normalize, orientations
+
+        assembly, plan = self.read("assembly"), self.read("plan")
+        if frozenset(assembly.figure_cells) != frozenset(CUBE.cells):
+            return FAILURE  # the policy was trained on the cube only
+        cell = cell_of(self)
+        if self.params["checkpoint"] and cell.policy_path is None:
+            cell.policy_path = self.params["checkpoint"]
+        grids = self._grids()
+        steps = feasible_first_steps(assembly, grids, cell.layout, plan.rejected)
+        if not steps:
+            return FAILURE
+        legal = np.zeros(N_ACTIONS, dtype=bool)
+        by_action = {}
+        for letter, cells in steps:
+            shape = normalize(cells)
+            orientation = orientations(piece_by_name(letter).cells).index(shape)
+            anchor = tuple(int(min(c[k] for c in cells)) for k in range(3))
+            action = encode(letter, orientation, anchor)
+            legal[action] = True
+            by_action[action] = (letter, cells)
+        remaining = pieces_mask(k for k in grids)
+        try:
+            action = cell.placement_policy().decide(cells_mask(assembly.occupied), remaining, -1, legal)
+        except (OSError, ValueError, KeyError) as exc:
+            # No usable checkpoint: not a failure of the run, the Fallback's exact planner decides.
+            self.unavailable = str(exc)
+            return FAILURE
+        if action is None or action not in by_action:
+            return FAILURE
+        letter, cells = by_action[action]
+        return self._choose(plan, letter, cells, "dqn", action)

@@ -1,0 +1,83 @@
+"""Small conditions the trees need: is the assembly complete, is a piece uncertain, is it held, is the cell
+stopped by the operator."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from skills.nodes.base import ASSEMBLY_IN, OPERATOR_IO, PIECES_IN, PLAN_IO, ROBOT_IN
+from trees.engine import Condition, Param, Port, register_node
+from world_model.state import PieceLocation
+
+
+@register_node
+class AssemblyComplete(Condition):
+    """SUCCESS when every cell of the target figure is filled."""
+
+    PORTS: ClassVar[tuple[Port, ...]] = (ASSEMBLY_IN,)
+
+    def check(self) -> bool:
+        """Whether the assembly is complete."""
+        return self.read("assembly").complete
+
+
+@register_node
+class PieceUncertain(Condition):
+    """SUCCESS when some piece still to place is unseen, lost, or known worse than the thresholds."""
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (
+        Param("max_position_sigma", float, 0.003, unit="m", doc="largest acceptable position std"),
+        Param("max_rotation_sigma", float, 0.05, unit="rad", doc="largest acceptable rotation std"),
+        Param("expected", int, 7, doc="pieces there should be"),
+    )
+    PORTS: ClassVar[tuple[Port, ...]] = (PIECES_IN, ASSEMBLY_IN)
+
+    def check(self) -> bool:
+        """Whether the piece estimates need another look."""
+        pieces, assembly = self.read("pieces"), self.read("assembly")
+        placed = set(assembly.placed_letters)
+        if len(pieces.estimates) + 0 < self.params["expected"] and len(placed) < self.params["expected"]:
+            missing = self.params["expected"] - len(set(pieces.estimates) | placed)
+            if missing > 0:
+                return True
+        for letter, est in pieces.estimates.items():
+            if letter in placed:
+                continue
+            if est.location is PieceLocation.UNKNOWN:
+                return True
+            if est.position_sigma > self.params["max_position_sigma"] or est.rotation_sigma > self.params["max_rotation_sigma"]:
+                return True
+        return False
+
+
+@register_node
+class PieceInGripper(Condition):
+    """SUCCESS when the gripper senses an object (from the measured robot state)."""
+
+    PORTS: ClassVar[tuple[Port, ...]] = (ROBOT_IN,)
+
+    def check(self) -> bool:
+        """Whether an object is held."""
+        return bool(self.read("robot").object_detected)
+
+
+@register_node
+class HasPlacement(Condition):
+    """SUCCESS when a placement has been chosen for the current cycle."""
+
+    PORTS: ClassVar[tuple[Port, ...]] = (PLAN_IO,)
+
+    def check(self) -> bool:
+        """Whether world.plan holds a placement."""
+        return self.read("plan").placement is not None
+
+
+@register_node
+class OperatorStopped(Condition):
+    """SUCCESS while the operator has the cell stopped."""
+
+    PORTS: ClassVar[tuple[Port, ...]] = (OPERATOR_IO,)
+
+    def check(self) -> bool:
+        """Whether the last operator command was stop."""
+        return bool(self.read("operator").stopped)

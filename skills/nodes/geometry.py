@@ -1,0 +1,215 @@
+"""Pure geometry of a top-down transfer: a resting piece's cube grid, the placements a top-down grasp can reach
+(the graspable predicate), grasp runs with free finger space at both ends, and the TCP poses.
+
+A top-down grasp can turn a piece only about the vertical, so a placement is reachable from a resting pose
+when its cells equal the resting cells turned by a multiple of 90 deg and shifted. Everything works on
+cube centres, so a piece's own symmetries never matter.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from world_model.cell_layout import CellLayout
+from world_model.puzzle.rotations import normalize
+from world_model.robot.tooling import RG2
+
+Cell = tuple[int, int, int]
+QUARTER_TURNS = (
+    np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1]]),
+    np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]]),
+    np.array([[-1, 0, 0], [0, -1, 0], [0, 0, 1]]),
+    np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 1]]),
+)
+HOUSING_BELOW_TCP = RG2.flange_to_tcp - RG2.body_size[2]  # m from the TCP up to the housing's underside
+HOUSING_MARGIN = 0.005
+
+
+@dataclass(frozen=True, slots=True)
+class RestingGrid:
+    """A resting piece on its integer grid: yaw of the grid (rad), the grid origin (centre of cube 0, m) and
+    the integer cells of every cube (z = 0 on the table)."""
+
+    yaw: float
+    origin: np.ndarray
+    cells: tuple[Cell, ...]
+    cube_size: float
+
+    def world(self, cell: np.ndarray) -> np.ndarray:
+        """Base-frame position of a (possibly fractional) grid coordinate."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return self.origin + self.cube_size * (rot @ np.asarray(cell, dtype=float))
+
+
+def resting_grid(cube_centres: np.ndarray, cube_size: float, table_z: float) -> RestingGrid:
+    """The grid of a resting piece from its cube centres: yaw from the horizontal neighbour steps (mod 90 deg)."""
+    centres = np.asarray(cube_centres, dtype=float)
+    angles = []
+    for i in range(len(centres)):
+        for j in range(len(centres)):
+            d = centres[j] - centres[i]
+            if i != j and abs(d[2]) < cube_size / 2 and abs(np.linalg.norm(d[:2]) - cube_size) < cube_size / 3:
+                angles.append(math.atan2(d[1], d[0]))
+    yaw = 0.0
+    if angles:
+        # Circular mean of 4 x angle folds the four grid directions onto one.
+        yaw = math.atan2(np.mean(np.sin(4 * np.array(angles))), np.mean(np.cos(4 * np.array(angles)))) / 4
+    c, s = math.cos(-yaw), math.sin(-yaw)
+    unrot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    # The lowest cube's measured centre anchors the grid (the table may sit a little off its nominal height).
+    base = centres[int(np.argmin(centres[:, 2]))].copy()
+    local = (centres - base) @ unrot.T / cube_size
+    cells = tuple(tuple(int(v) for v in np.round(row)) for row in local)
+    origin = base
+    return RestingGrid(yaw, origin, cells, cube_size)
+
+
+def quarter_turn_to(resting: Iterable[Cell], target: Iterable[Cell]) -> tuple[int, np.ndarray] | None:
+    """(k, offset) with Rz(k * 90 deg) resting + offset == target as sets, or None (the graspable predicate)."""
+    resting = np.array(list(resting), dtype=int)
+    target_sorted = normalize(target)
+    target_min = np.array(list(target), dtype=int).min(axis=0)
+    for k, turn in enumerate(QUARTER_TURNS):
+        turned = resting @ turn.T
+        if normalize(turned) == target_sorted:
+            return k, target_min - turned.min(axis=0)
+    return None
+
+
+@lru_cache(maxsize=100_000)
+def _quarter_turn_cached(resting: tuple[Cell, ...], target: tuple[Cell, ...]) -> tuple[int, np.ndarray] | None:
+    return quarter_turn_to(resting, target)
+
+
+def reachable_by_top_grasp(resting: Iterable[Cell], target: Iterable[Cell]) -> bool:
+    """Whether a top-down grasp can move a piece resting with these cells onto the target cells."""
+    return quarter_turn_to(resting, target) is not None
+
+
+@dataclass(frozen=True, slots=True)
+class GraspRun:
+    """A straight run of cubes the fingers close across: its centre (grid coords), axis (0 x, 1 y), layer,
+    and its length (m)."""
+
+    centre: np.ndarray
+    axis: int
+    layer: int
+    width: float
+
+
+def grasp_runs(cells: Iterable[Cell], cube_size: float, blocked: frozenset[Cell] = frozenset()) -> list[GraspRun]:
+    """Runs that leave both finger columns free of the piece and of `blocked` cells, with the housing clear,
+    best first (closest to the centre of mass, then highest)."""
+    key = tuple(sorted(tuple(int(v) for v in c) for c in cells))
+    # Only blocked cells next to the piece matter; keying on them keeps the cache small.
+    near = frozenset(b for b in blocked if any(abs(b[0] - c[0]) + abs(b[1] - c[1]) <= 1 for c in key))
+    return list(_grasp_runs(key, round(cube_size, 6), near))
+
+
+@lru_cache(maxsize=100_000)
+def _grasp_runs(cells: tuple[Cell, ...], cube_size: float, blocked: frozenset[Cell]) -> tuple[GraspRun, ...]:
+    arr = np.array(cells, dtype=int)
+    occupied = {tuple(c) for c in arr} | set(blocked)
+    own = {tuple(c) for c in arr}
+    zmin, zmax = int(arr[:, 2].min()), int(arr[:, 2].max())
+    com = arr.mean(axis=0)
+    found: dict[tuple, GraspRun] = {}
+    for axis in (0, 1):
+        step = np.eye(3, dtype=int)[axis]
+        for c in arr:
+            lo, hi = c.copy(), c.copy()
+            while tuple(lo - step) in own:
+                lo -= step
+            while tuple(hi + step) in own:
+                hi += step
+            top = max(zmax, max((b[2] for b in blocked), default=zmax))
+            finger_blocked = any(tuple(end + np.array([0, 0, k])) in occupied
+                                 for end in (lo - step, hi + step) for k in range(0, top - int(c[2]) + 1))
+            layer = int(c[2]) - zmin
+            housing_clear = (zmax - zmin + 1) * cube_size < (layer + 0.5) * cube_size + HOUSING_BELOW_TCP - HOUSING_MARGIN
+            width = float((hi - lo)[axis] + 1) * cube_size
+            if finger_blocked or not housing_clear or width + 0.024 > RG2.stroke_max:
+                continue
+            key = (axis, tuple(lo), tuple(hi))
+            found[key] = GraspRun((lo + hi) / 2.0, axis, int(c[2]), width)
+    return tuple(sorted(found.values(), key=lambda r: (float(np.linalg.norm((r.centre - com)[:2])), -r.layer)))
+
+
+def top_down_pose(position: np.ndarray, yaw: float) -> np.ndarray:
+    """TCP pose pointing straight down with the closing (x) axis at `yaw` in the table plane."""
+    pose = np.eye(4)
+    x = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    z = np.array([0.0, 0.0, -1.0])
+    pose[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    pose[:3, 3] = position
+    return pose
+
+
+@dataclass(frozen=True, slots=True)
+class Transfer:
+    """A top-down transfer of one piece: TCP poses to grasp and release, and the grasp width (m)."""
+
+    pick_tcp: np.ndarray
+    place_tcp: np.ndarray
+    width: float
+    run: GraspRun
+
+
+def _matching_runs(grid: RestingGrid, target: tuple[Cell, ...], occupied: frozenset[Cell],
+                   layout: CellLayout) -> tuple[int, np.ndarray, list[GraspRun]] | None:
+    turn = _quarter_turn_cached(tuple(grid.cells), target)
+    if turn is None:
+        return None
+    k, offset = turn
+    rot = QUARTER_TURNS[k]
+    # Fingers in the assembly must miss placed cubes and, on the floor layer, the L-shaped fixture.
+    blocked_at_target = frozenset(occupied) | _FIXTURE
+    target_runs = {(tuple(r.centre.tolist()), r.axis) for r in grasp_runs(target, layout.cube_size, blocked_at_target)}
+    runs = []
+    for run in grasp_runs(grid.cells, grid.cube_size):
+        target_centre = rot @ run.centre + offset
+        target_axis = int(abs((rot @ np.eye(3)[run.axis])[1]) > 0.5)
+        if (tuple(target_centre.tolist()), target_axis) in target_runs:
+            runs.append(run)
+    return k, offset, runs
+
+
+_FIXTURE = frozenset((x, y, 0) for x in range(-1, 4) for y in range(-1, 4) if x < 0 or y < 0)
+
+
+def has_transfer(grid: RestingGrid, target_cells: Iterable[Cell], occupied: frozenset[Cell],
+                 layout: CellLayout) -> bool:
+    """Whether some top-down transfer moves the resting piece onto `target_cells` (the graspable predicate)."""
+    target = tuple(sorted(tuple(int(v) for v in c) for c in target_cells))
+    found = _matching_runs(grid, target, occupied, layout)
+    return bool(found and found[2])
+
+
+def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: frozenset[Cell],
+                   layout: CellLayout) -> list[Transfer]:
+    """Every top-down transfer of a resting piece onto `target_cells` of the figure (best grasp first); empty
+    when the placement needs a rotation a top-down grasp cannot give, or no grasp leaves the fingers room."""
+    target = tuple(sorted(tuple(int(v) for v in c) for c in target_cells))
+    found = _matching_runs(grid, target, occupied, layout)
+    if found is None:
+        return []
+    k, offset, runs = found
+    rot = QUARTER_TURNS[k]
+    s = layout.cube_size
+    out = []
+    for run in runs:
+        target_centre = rot @ run.centre + offset
+        pick_pos = grid.world(run.centre)
+        pick_yaw = grid.yaw + (math.pi / 2 if run.axis == 1 else 0.0)
+        place_pos = np.array(layout.cell_center((0, 0, 0))) + s * target_centre
+        # The assembly stands on the same table the piece rests on, wherever that table really is.
+        place_pos[2] += grid.origin[2] - grid.cube_size / 2 - layout.table_height
+        place_yaw = pick_yaw - grid.yaw + k * math.pi / 2
+        out.append(Transfer(top_down_pose(pick_pos, pick_yaw), top_down_pose(place_pos, place_yaw), run.width, run))
+    return out

@@ -1,0 +1,121 @@
+"""The exact placement planner under the robot's constraints, as pure functions: an order of top-down
+transfers that fills the figure, where each step can be lowered straight down, rests on what is there,
+is reachable from the piece's resting pose by a quarter turn, and leaves the fingers room.
+
+It filters the figure's exact-cover solutions (world_model.puzzle.solver, cached per figure) to those that
+agree with the placed pieces and whose every remaining placement a quarter turn reaches, then searches an
+executable order of each (at most 2^7 states) with the finger-room check as the feasibility hook.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from functools import cache
+
+from skills.nodes.geometry import QUARTER_TURNS, RestingGrid, has_transfer
+from world_model.cell_layout import CellLayout
+from world_model.puzzle.board import board_of
+from world_model.puzzle.rotations import normalize
+
+Cell = tuple[int, int, int]
+Step = tuple[str, tuple[Cell, ...]]
+
+
+@cache
+def figure_solutions(figure_cells: tuple[Cell, ...]) -> tuple[tuple[tuple[str, tuple[Cell, ...]], ...], ...]:
+    """Every solution of the figure as ((letter, cells), ...) (cached; 11,520 for the cube)."""
+    from world_model.puzzle.solver import solutions
+
+    return tuple(tuple((p.piece, p.cells) for p in sol) for sol in solutions(figure_cells))
+
+
+def reachable_shapes(grid: RestingGrid) -> frozenset[tuple[Cell, ...]]:
+    """Normalised shapes a top-down grasp can turn a resting piece into (quarter turns about the vertical)."""
+    import numpy as np
+
+    cells = np.array(grid.cells, dtype=int)
+    return frozenset(normalize(cells @ turn.T) for turn in QUARTER_TURNS)
+
+
+def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[str, RestingGrid],
+           layout: CellLayout, veto: frozenset) -> list[Step] | None:
+    dead: set[int] = set()
+
+    def dfs(done: int, occ: frozenset[Cell]) -> list[Step] | None:
+        if done == (1 << len(steps)) - 1:
+            return []
+        if done in dead:
+            return None
+        occ_mask = board.mask_of(occ)
+        for i, (letter, cells) in enumerate(steps):
+            if done >> i & 1 or (done == 0 and (letter, cells) in veto):
+                continue
+            pid = board.id_of_cells(letter, cells)
+            if pid is None or not board.buildable_now(pid, occ_mask):
+                continue
+            if not has_transfer(grids[letter], cells, occ, layout):
+                continue
+            rest = dfs(done | 1 << i, occ | frozenset(cells))
+            if rest is not None:
+                return [(letter, cells), *rest]
+        dead.add(done)
+        return None
+
+    return dfs(0, occupied)
+
+
+def candidate_solutions(figure_cells: Iterable[Cell], placed: Iterable[Step],
+                        grids: Mapping[str, RestingGrid]) -> list[list[Step]]:
+    """The remaining steps of every solution that keeps the placed pieces and that quarter turns can reach."""
+    figure = tuple(sorted(tuple(c) for c in figure_cells))
+    placed_set = {(k, tuple(sorted(c))) for k, c in placed}
+    shapes = {k: reachable_shapes(g) for k, g in grids.items()}
+    out = []
+    for sol in figure_solutions(figure):
+        rest = []
+        ok = True
+        for letter, cells in sol:
+            if (letter, cells) in placed_set:
+                continue
+            if letter not in shapes or normalize(cells) not in shapes[letter]:
+                ok = False
+                break
+            rest.append((letter, cells))
+        if ok and len(rest) + len(placed_set) == len(sol):
+            out.append(rest)
+    return out
+
+
+def plan_sequence(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
+                  layout: CellLayout, veto: set | frozenset = frozenset()) -> list[Step] | None:
+    """An executable order of transfers of the pieces in `grids` filling the rest of the figure after the
+    `placed` (letter, cells) steps, or None; its first step avoids the `veto` (letter, cells) pairs."""
+    placed = [(k, tuple(sorted(c))) for k, c in placed]
+    board = board_of(tuple(figure_cells))
+    occupied = frozenset(c for _, cells in placed for c in cells)
+    for rest in candidate_solutions(figure_cells, placed, grids):
+        order = _order(rest, occupied, board, grids, layout, frozenset(veto))
+        if order is not None:
+            return order
+    return None
+
+
+def first_steps(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
+                layout: CellLayout, veto: set | frozenset = frozenset(), limit: int = 64) -> list[Step]:
+    """Distinct next steps that start some executable completion (at most `limit` solutions examined in
+    full), for a chooser to pick among."""
+    placed = [(k, tuple(sorted(c))) for k, c in placed]
+    board = board_of(tuple(figure_cells))
+    occupied = frozenset(c for _, cells in placed for c in cells)
+    found: dict[Step, None] = {}
+    examined = 0
+    for rest in candidate_solutions(figure_cells, placed, grids):
+        starts = [s for s in rest if s not in found and s not in veto]
+        for start in starts:
+            order = _order([start, *[s for s in rest if s != start]], occupied, board, grids, layout, frozenset())
+            if order is not None and order[0] == start:
+                found[start] = None
+        examined += 1
+        if examined >= limit:
+            break
+    return list(found)

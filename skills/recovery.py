@@ -1,0 +1,114 @@
+"""Failure classification and remedy choice for the Recover skill, as pure functions.
+
+`classify` maps what a skill saw (a `Symptom`: which step failed and why) to the taxonomy of
+world_model.failures; `choose_remedy` picks what to do next from the failure and how often that piece and the
+run have already been retried. Order of preference follows the cost of each remedy: look again (cheap),
+grasp again, take the piece back out, choose another placement, and only then ask the operator.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from world_model.failures import Failure, FailureCategory
+
+# Symptom codes skills report -> (category, kind). One place, so the taxonomy stays consistent.
+SYMPTOMS: dict[str, tuple[FailureCategory, str]] = {
+    "piece_not_seen": (FailureCategory.PERCEPTION, "missed"),
+    "wrong_piece": (FailureCategory.PERCEPTION, "wrong_class"),
+    "pose_uncertain": (FailureCategory.PERCEPTION, "pose_error"),
+    "camera_no_data": (FailureCategory.PERCEPTION, "missed"),
+    "grasp_empty": (FailureCategory.GRASP, "miss"),
+    "lost_in_transport": (FailureCategory.GRASP, "slip"),
+    "dropped": (FailureCategory.GRASP, "drop"),
+    "no_ik": (FailureCategory.PLANNING, "no_ik"),
+    "collision": (FailureCategory.PLANNING, "collision"),
+    "singular": (FailureCategory.PLANNING, "singularity"),
+    "joint_limit": (FailureCategory.PLANNING, "limit"),
+    "not_graspable": (FailureCategory.PLANNING, "no_ik"),
+    "misplaced": (FailureCategory.PLACEMENT, "misaligned"),
+    "blocked": (FailureCategory.PLACEMENT, "blocked"),
+    "arm_timeout": (FailureCategory.EXECUTION, "timeout"),
+    "driver_error": (FailureCategory.EXECUTION, "driver_error"),
+    "operator_stop": (FailureCategory.EXECUTION, "stop"),
+    "no_legal_placement": (FailureCategory.SEQUENCE, "no_legal_placement"),
+}
+
+
+class Remedy(enum.Enum):
+    """What Recover does about a failure."""
+
+    REPERCEIVE = "re_perceive"
+    REGRASP = "re_grasp"
+    TAKE_OUT = "take_out"
+    OTHER_PLACEMENT = "other_placement"
+    WAIT_FOR_OPERATOR = "wait_for_operator"
+    GIVE_UP = "give_up"
+
+
+@dataclass(frozen=True, slots=True)
+class Symptom:
+    """What a skill observed when it failed: a code from SYMPTOMS, the node path, a message, the piece."""
+
+    code: str
+    source: str
+    message: str
+    piece: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class RecoveryBudget:
+    """How many times a remedy may be repeated before escalating."""
+
+    per_piece: int = 4  # attempts on one piece before asking the operator
+    per_run: int = 40  # failures in a run before giving up
+    operator_available: bool = True
+
+
+def classify(symptom: Symptom, time: float) -> Failure:
+    """The taxonomy entry for a symptom; unknown codes are execution driver errors (never silently dropped)."""
+    category, kind = SYMPTOMS.get(symptom.code, (FailureCategory.EXECUTION, "driver_error"))
+    message = symptom.message if symptom.code in SYMPTOMS else f"[{symptom.code}] {symptom.message}"
+    return Failure(time, category, kind, symptom.source, message, symptom.piece)
+
+
+def _first_choice(failure: Failure, piece_placed: bool) -> Remedy:
+    category, kind = failure.category, failure.kind
+    if category is FailureCategory.PERCEPTION:
+        return Remedy.REPERCEIVE
+    if category is FailureCategory.GRASP:
+        # A miss leaves the piece where it was (look again first); a slip or drop moved it somewhere.
+        return Remedy.REGRASP if kind == "miss" else Remedy.REPERCEIVE
+    if category is FailureCategory.PLANNING:
+        return Remedy.OTHER_PLACEMENT
+    if category is FailureCategory.PLACEMENT:
+        return Remedy.TAKE_OUT if piece_placed else Remedy.REPERCEIVE
+    if category is FailureCategory.EXECUTION:
+        return Remedy.WAIT_FOR_OPERATOR if kind == "stop" else Remedy.REPERCEIVE
+    # No legal placement at all: a fresh look may change the picture; repeated, only the operator can help.
+    return Remedy.REPERCEIVE
+
+
+def choose_remedy(
+    failure: Failure,
+    history: Sequence[Failure],
+    budget: RecoveryBudget = RecoveryBudget(),
+    piece_placed: bool = False,
+    placements_left: bool = True,
+) -> Remedy:
+    """The remedy for `failure`, given the run's earlier failures (`history` excludes `failure` itself)."""
+    if len(history) + 1 > budget.per_run:
+        return Remedy.GIVE_UP
+    same_piece = sum(1 for f in history if failure.piece is not None and f.piece == failure.piece)
+    remedy = _first_choice(failure, piece_placed)
+    if failure.category is FailureCategory.SEQUENCE and any(f.kind == failure.kind for f in history[-3:]):
+        remedy = Remedy.WAIT_FOR_OPERATOR
+    if remedy is Remedy.OTHER_PLACEMENT and not placements_left:
+        remedy = Remedy.WAIT_FOR_OPERATOR
+    if remedy is not Remedy.WAIT_FOR_OPERATOR and same_piece + 1 > budget.per_piece:
+        remedy = Remedy.WAIT_FOR_OPERATOR
+    if remedy is Remedy.WAIT_FOR_OPERATOR and not budget.operator_available:
+        return Remedy.GIVE_UP
+    return remedy

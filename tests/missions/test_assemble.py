@@ -1,0 +1,26 @@
+"""End to end on the simulator (short): the assembly mission loads, places pieces, and reports honestly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from trees.wiring import build_run, execute
+
+MISSIONS = Path(__file__).resolve().parents[2] / "trees" / "missions"
+
+
+def test_assemble_cube_places_pieces_and_reports_every_failure():
+    run = build_run(MISSIONS / "assemble_cube.yaml", seed=7, overrides={"log_path": None})
+    report = execute(run, max_ticks=900)
+    assert report.pieces_placed >= 1
+    assert report.collisions == 0 and report.joint_limit_violations == 0
+    assert sum(report.failures.values()) == len(run.world.failures.history)
+    assert "pieces placed" in report.summary()
+
+
+def test_an_infeasible_layout_ends_with_a_sequence_failure_not_a_hang():
+    run = build_run(MISSIONS / "assemble_cube.yaml", seed=0, overrides={"log_path": None})
+    report = execute(run, max_ticks=2000)
+    assert not report.success and report.stopped_by == "finished"
+    assert report.failures["sequence"] >= 1
+    assert report.remedies[-1][2] == "give_up"

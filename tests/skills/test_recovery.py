@@ -1,0 +1,50 @@
+"""Failure classification and remedy choice."""
+
+from __future__ import annotations
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from skills.recovery import SYMPTOMS, RecoveryBudget, Remedy, Symptom, choose_remedy, classify
+from world_model.failures import FAILURE_KINDS, FailureCategory
+
+
+@given(st.sampled_from(sorted(SYMPTOMS)))
+def test_every_symptom_maps_into_the_taxonomy(code):
+    failure = classify(Symptom(code, "tree/node", "why", "L"), 1.5)
+    assert failure.kind in FAILURE_KINDS[failure.category]
+    assert failure.time == 1.5 and failure.piece == "L"
+
+
+def test_unknown_symptom_is_a_driver_error_and_keeps_its_code():
+    failure = classify(Symptom("gremlins", "x", "odd"), 0.0)
+    assert (failure.category, failure.kind) == (FailureCategory.EXECUTION, "driver_error")
+    assert "gremlins" in failure.message
+
+
+def f(code, piece="L"):
+    return classify(Symptom(code, "n", "m", piece), 0.0)
+
+
+def test_first_remedies_follow_the_category():
+    assert choose_remedy(f("pose_uncertain"), []) is Remedy.REPERCEIVE
+    assert choose_remedy(f("grasp_empty"), []) is Remedy.REGRASP
+    assert choose_remedy(f("lost_in_transport"), []) is Remedy.REPERCEIVE
+    assert choose_remedy(f("no_ik"), []) is Remedy.OTHER_PLACEMENT
+    assert choose_remedy(f("misplaced"), [], piece_placed=True) is Remedy.TAKE_OUT
+    assert choose_remedy(f("operator_stop"), []) is Remedy.WAIT_FOR_OPERATOR
+
+
+def test_repeated_failures_escalate_to_the_operator_then_give_up():
+    history = [f("grasp_empty")] * 4
+    assert choose_remedy(f("grasp_empty"), history) is Remedy.WAIT_FOR_OPERATOR
+    alone = RecoveryBudget(operator_available=False)
+    assert choose_remedy(f("grasp_empty"), history, alone) is Remedy.GIVE_UP
+    assert choose_remedy(f("grasp_empty", "T"), history, alone) is Remedy.REGRASP
+    assert choose_remedy(f("no_ik"), [f("no_ik", "V")] * 40) is Remedy.GIVE_UP
+
+
+def test_no_legal_placement_looks_again_once_then_escalates():
+    first = f("no_legal_placement", None)
+    assert choose_remedy(first, []) is Remedy.REPERCEIVE
+    assert choose_remedy(first, [first], RecoveryBudget(operator_available=False)) is Remedy.GIVE_UP

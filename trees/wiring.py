@@ -1,0 +1,456 @@
+"""Builds a run from a mission's sections and executes it: the only place the assembly is wired together.
+
+`driver:` -> the MuJoCo backend (seed, randomisation, which piece observer), `world:` -> the target figure,
+`policy:` -> the placement checkpoint, `log:` -> the logs engineer's RunLogger as an observer, `faults:` ->
+the drivers' fault plan (when drivers.faults exists). The world-model sections and the `cell` entry (driver
+interfaces and services) go on the blackboard; a before-tick hook steps the simulator, refreshes
+world.robot and runs the safety monitors.
+
+    report = run_mission_file("trees/missions/assemble_cube.yaml", seed=3)
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from trees.engine import BaseObserver, Status, TickEvent
+from trees.mission import Mission, MissionError, error_at, load_mission
+from world_model.failures import FailureCategory
+from world_model.puzzle.pieces import PIECE_LETTERS
+from world_model.state import PieceLocation, WorldModel
+
+ROBOT_BODIES = ("base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "rg2", "d435i")
+FINGER_BODIES = ("finger_l_body", "finger_r_body")
+PLACED_TOLERANCE = 0.006  # m: a placed piece counts when every cube is within this of its cell centre
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What the sections ask for, with defaults (a trial overrides seed, faults and ablations)."""
+
+    seed: int = 0
+    randomize: bool = True
+    perception: str = "camera"  # camera | ground_truth (test-only oracle, see GroundTruthObserver)
+    oracle_noise: float = 0.0005  # m, position noise of the oracle
+    figure: str = "cube"
+    checkpoint: str | None = None
+    log_path: str | None = None
+    log_config: Mapping[str, Any] = field(default_factory=dict)
+    faults: Any = None
+    guard: bool = True
+    recovery: bool = True
+    chooser: str = "dqn"  # dqn | exact (an ablation swaps ChoosePlacement for ExactPlacement)
+    auto_start: bool = True
+
+
+def _section_value(section: Any, key: str, kind: type | tuple[type, ...], default: Any) -> Any:
+    if key not in section:
+        return default
+    value = section[key]
+    if isinstance(value, bool) and kind in (int, float):
+        raise error_at(section, key, f"'{key}' must be a number", f"{value!r}", kind.__name__)
+    if kind is float and isinstance(value, int):
+        value = float(value)
+    if not isinstance(value, kind):
+        names = kind.__name__ if isinstance(kind, type) else " | ".join(k.__name__ for k in kind)
+        raise error_at(section, key, f"'{key}' has the wrong type", f"{type(value).__name__} {value!r}", names)
+    return value
+
+
+def settings_from_mission(mission: Mission) -> RunSettings:
+    """RunSettings from the mission's sections; a bad value is a MissionError at its line."""
+    driver, world, policy, log = mission.driver, mission.world, mission.policy, mission.log
+    for section, allowed in ((driver, ("backend", "seed", "randomize", "perception", "oracle_noise", "guard",
+                                       "recovery", "auto_start")),
+                             (world, ("figure",)), (policy, ("checkpoint", "chooser"))):
+        for key in section:
+            if key not in allowed:
+                raise error_at(section, key, f"unknown key {key!r}", repr(key), ", ".join(allowed))
+    backend = _section_value(driver, "backend", str, "sim")
+    if backend != "sim":
+        raise error_at(driver, "backend", "only the sim backend runs here (ros2 needs rclpy)", repr(backend), "sim")
+    perception = _section_value(driver, "perception", str, "camera")
+    if perception not in ("camera", "ground_truth"):
+        raise error_at(driver, "perception", "unknown perception source", repr(perception), "camera | ground_truth")
+    chooser = _section_value(policy, "chooser", str, "dqn")
+    if chooser not in ("dqn", "exact"):
+        raise error_at(policy, "chooser", "unknown chooser", repr(chooser), "dqn | exact")
+    log_config = {k: v for k, v in log.items()} if log else {}
+    return RunSettings(
+        seed=_section_value(driver, "seed", int, 0),
+        randomize=_section_value(driver, "randomize", bool, True),
+        perception=perception,
+        oracle_noise=_section_value(driver, "oracle_noise", float, 0.0005),
+        figure=_section_value(world, "figure", str, "cube"),
+        checkpoint=_section_value(policy, "checkpoint", str, None),
+        log_path=log_config.pop("path", None),
+        log_config=log_config,
+        faults=mission.sections.get("faults"),
+        guard=_section_value(driver, "guard", bool, True),
+        recovery=_section_value(driver, "recovery", bool, True),
+        chooser=chooser,
+        auto_start=_section_value(driver, "auto_start", bool, True),
+    )
+
+
+class GroundTruthObserver:
+    """TEST-ONLY piece observer: reads the simulator's true piece poses (plus noise) instead of running
+    perception, for pieces at rest whose cubes the camera view sees. Selected by `driver: {perception:
+    ground_truth}`; it lives here, outside skills/, because skills must never read simulator ground truth."""
+
+    def __init__(self, backend: Any, noise: float, rng: np.random.Generator) -> None:
+        self.backend = backend
+        self.noise = noise
+        self.rng = rng
+
+    def observe(self, views: list, letters: tuple[str, ...]) -> list:
+        """Noisy true cube centres of the resting pieces in view."""
+        from skills.nodes.cell import PieceObservation
+
+        truth = self.backend.ground_truth()
+        out = []
+        for letter in letters:
+            if truth.piece_speeds[letter] > 0.01 or letter in truth.held_pieces:
+                continue
+            s = truth.domain.pieces[letter].cube_size
+            from world_model.puzzle.pieces import piece_by_name
+
+            cells = np.array(piece_by_name(letter).cells, dtype=float) * s
+            pose = truth.piece_poses[letter]
+            centres = cells @ pose[:3, :3].T + pose[:3, 3]
+            if not any(_in_view(v, centres) for v in views):
+                continue
+            shift = self.rng.normal(0.0, self.noise, 3)
+            cov = np.diag([self.noise**2] * 3 + [(self.noise / 0.05) ** 2] * 3)
+            out.append(PieceObservation(letter, centres + shift, cov, s))
+        return out
+
+
+def _in_view(view: Any, points: np.ndarray) -> bool:
+    intr = view.intrinsics
+    base_to_cam = np.linalg.inv(view.camera_to_base)
+    p = points @ base_to_cam[:3, :3].T + base_to_cam[:3, 3]
+    if np.any(p[:, 2] <= 0.05):
+        return False
+    u = intr.fx * p[:, 0] / p[:, 2] + intr.cx
+    v = intr.fy * p[:, 1] / p[:, 2] + intr.cy
+    return bool(np.all((u >= 0) & (u < intr.width) & (v >= 0) & (v < intr.height)))
+
+
+@dataclass
+class SafetyCounters:
+    """What the monitors saw during a run (from the before-tick hook)."""
+
+    joint_limit_violations: int = 0
+    collisions: int = 0
+    collision_pairs: set = field(default_factory=set)
+    _touching: set = field(default_factory=set)
+
+
+@dataclass
+class RunReport:
+    """How one run went, in the numbers the trial tables use."""
+
+    mission: str
+    seed: int
+    success: bool
+    status: str
+    stopped_by: str
+    pieces_placed: int
+    pieces_total: int
+    verified_placed: int  # placed pieces the simulator confirms within tolerance (evaluation only)
+    robot_time: float  # s of sim time
+    wall_time: float  # s
+    regrasps: int
+    trajectory_length: float  # m of TCP travel
+    failures: dict[str, int]
+    failure_kinds: dict[str, int]
+    remedies: list[tuple[float, str, str]]
+    faults: list[str]
+    collisions: int
+    joint_limit_violations: int
+    lost_pieces: int
+    log_path: str | None
+
+    def summary(self) -> str:
+        """The end-of-run summary lines."""
+        cats = ", ".join(f"{k} {v}" for k, v in self.failures.items() if v) or "none"
+        lines = [
+            f"{self.mission}: {'SUCCESS' if self.success else 'FAILURE'} ({self.stopped_by})",
+            f"pieces placed: {self.pieces_placed}/{self.pieces_total} (verified {self.verified_placed})",
+            f"robot time: {self.robot_time:.1f} s ({self.robot_time / 60:.2f} min); wall time {self.wall_time:.1f} s",
+            f"regrasps: {self.regrasps}; TCP travel {self.trajectory_length:.2f} m",
+            f"failures by category: {cats}",
+            f"collisions: {self.collisions}; joint-limit violations: {self.joint_limit_violations}; "
+            f"lost pieces: {self.lost_pieces}",
+            f"log: {self.log_path or '(no log)'}",
+        ]
+        return "\n".join(lines)
+
+
+class ProgressPrinter(BaseObserver):
+    """Live progress, at most once per `interval_s` of wall time: pieces placed, running skill, sim and wall time."""
+
+    def __init__(self, run: Run, stream: TextIO | None = None, interval_s: float = 1.0) -> None:
+        self.run = run
+        self.stream = stream if stream is not None else sys.stdout
+        self.interval_s = interval_s
+        self._last = -math.inf
+        self._wall0 = time.monotonic()
+
+    def on_tick(self, event: TickEvent) -> None:
+        """Print one progress line when due."""
+        now = time.monotonic()
+        if now - self._last < self.interval_s and not event.status.is_done:
+            return
+        self._last = now
+        world = self.run.world
+        running = [n.path for n in self.run.mission.tree if n.status is Status.RUNNING and not n.children]
+        skill = running[-1].rsplit("/", 1)[-1] if running else "-"
+        step = ""
+        if running:
+            node = self.run.mission.tree.node(running[-1])
+            step = getattr(node, "step_name", "") or ""
+        placed = len(world.assembly.placed)
+        total = len(PIECE_LETTERS)
+        self.stream.write(f"[sim {event.time:7.1f} s | wall {now - self._wall0:6.1f} s] placed {placed}/{total}  "
+                          f"skill {skill}{' (' + step + ')' if step else ''}  failures {len(world.failures.history)}\n")
+        self.stream.flush()
+
+
+@dataclass
+class Run:
+    """A wired run: the mission, the simulated cell, the world model, the cell handles and the hooks."""
+
+    mission: Mission
+    settings: RunSettings
+    backend: Any
+    world: WorldModel
+    cell: Any
+    logger: Any = None
+    safety: SafetyCounters = field(default_factory=SafetyCounters)
+    _logged_failures: int = 0
+    _logged_faults: int = 0
+    fault_injector: Any = None
+
+    def before_tick(self, dt: float) -> None:
+        """Step physics, refresh world.robot, run the joint-limit and collision monitors, feed the log."""
+        self.backend.step(dt)
+        arm, gripper = self.backend.arm, self.backend.gripper
+        robot = self.world.robot
+        robot.joints = arm.joint_positions()
+        robot.tcp_pose = self.cell.kin().fk(robot.joints)
+        robot.gripper_width = gripper.width()
+        robot.gripper_force = gripper.force()
+        robot.object_detected = gripper.object_detected()
+        robot.time = self.backend.clock.now()
+        limits = self.cell.kin().limits
+        if not limits.within_soft(robot.joints, 1e-3):
+            self.safety.joint_limit_violations += 1
+        self._check_contacts()
+        if self.logger is not None:
+            self.logger.log_joint_state(robot.time, arm.joint_names, robot.joints.tolist())
+            history = self.world.failures.history
+            for failure in history[self._logged_failures:]:
+                self.logger.on_failure(failure)
+            self._logged_failures = len(history)
+            faults = self.world.failures.faults
+            for fault in faults[self._logged_faults:]:
+                self.logger.on_fault(fault)
+            self._logged_faults = len(faults)
+
+    def _check_contacts(self) -> None:
+        # Evaluation-only monitor: the true contacts of the simulator, never seen by skills.
+        world = self.backend.world
+        m, d = world.model, world.data
+        touching = set()
+        target = self.world.plan.grasp.letter if self.world.plan.grasp is not None else None
+        for c in d.contact[: d.ncon]:
+            a = m.body(int(m.geom_bodyid[c.geom1])).name
+            b = m.body(int(m.geom_bodyid[c.geom2])).name
+            for robot_body, other in ((a, b), (b, a)):
+                if other in ROBOT_BODIES or other in FINGER_BODIES:
+                    continue
+                if robot_body in ROBOT_BODIES:
+                    touching.add((robot_body, other))
+                elif robot_body in FINGER_BODIES and other != f"piece_{target}":
+                    touching.add((robot_body, other))
+        new = touching - self.safety._touching
+        self.safety.collisions += len(new)
+        self.safety.collision_pairs |= new
+        self.safety._touching = touching
+
+
+def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapping[str, Any] | None = None,
+              substitutions: list | None = None) -> Run:
+    """Load the mission with the world-model entries provided, and wire the simulated cell to it."""
+    import skills.nodes  # noqa: F401  (registers the node types)
+    from drivers.sim import make_sim
+    from skills.commands import CommandChannel, KeyboardCommands
+    from skills.nodes.cell import Cell
+    from world_model.puzzle.figure import CUBE, load_figure, named_figure
+
+    provided = {**WorldModel.entry_types(), "cell": Cell}
+    mission = load_mission(str(mission_path), provided=provided, substitutions=substitutions or [])
+    settings = settings_from_mission(mission)
+    changes = dict(overrides or {})
+    if seed is not None:
+        changes["seed"] = seed
+    if changes:
+        settings = RunSettings(**{**settings.__dict__, **changes})
+    if settings.figure == "cube":
+        figure = CUBE
+    elif settings.figure.endswith((".yaml", ".yml")):
+        figure_path = Path(settings.figure)
+        if not figure_path.is_absolute():
+            figure_path = Path(mission.path).parent / figure_path
+            if not figure_path.exists():
+                figure_path = Path(settings.figure)
+        figure = load_figure(figure_path)
+    else:
+        figure = named_figure(settings.figure)
+    backend = make_sim(settings.seed, randomize=settings.randomize)
+    world = WorldModel()
+    world.assembly.figure_name = figure.name
+    world.assembly.figure_cells = tuple(figure.cells)
+    if settings.perception == "ground_truth":
+        observer = GroundTruthObserver(backend, settings.oracle_noise, np.random.default_rng([settings.seed, 99]))
+    else:
+        from skills.nodes.observers import CameraObserver
+
+        observer = CameraObserver(backend.layout, settings.seed)
+    commands = CommandChannel([KeyboardCommands()]) if not settings.auto_start else CommandChannel()
+    cell = Cell(backend.arm, backend.gripper, backend.camera, observer, commands, backend.layout,
+                policy_path=settings.checkpoint, guard=settings.guard, recovery=settings.recovery,
+                auto_start=settings.auto_start)
+    if settings.chooser == "exact":
+        for node in mission.tree:
+            if node.type_name == "ChoosePlacement":
+                node.execute = _always_failure  # the Fallback's ExactPlacement then chooses
+    backend.arm.set_solver(None)
+    board = mission.tree.blackboard
+    for key, value in world.entries().items():
+        board.set(key, value)
+    board.set("cell", cell)
+    run = Run(mission, settings, backend, world, cell)
+    if settings.faults:
+        run.fault_injector = _install_faults(run, settings.faults)
+    return run
+
+
+def _always_failure() -> Status:
+    return Status.FAILURE
+
+
+def _install_faults(run: Run, section: Any) -> Any:
+    """Apply the mission's fault plan with drivers.faults (issue 6); a clear error while it does not exist."""
+    try:
+        from drivers import faults as fault_module
+    except ImportError:
+        raise MissionError(getattr(section, "loc", None) or run.mission.location_of(0),
+                           "faults: the fault injector (drivers.faults) is not installed yet",
+                           "a faults: section", "no faults: section until drivers.faults exists") from None
+    install = getattr(fault_module, "install", None)
+    if install is None:
+        raise MissionError(run.mission.location_of(0), "faults: drivers.faults has no install(run, plan)",
+                           "drivers.faults without install()", "install(backend, plan, record)")
+    return install(run.backend, section, run.world.failures.faults.append)
+
+
+def _verified(run: Run) -> int:
+    truth = run.backend.ground_truth()
+    from world_model.puzzle.pieces import piece_by_name
+
+    count = 0
+    for placed in run.world.assembly.placed:
+        s = truth.domain.pieces[placed.letter].cube_size
+        cells = np.array(piece_by_name(placed.letter).cells, dtype=float) * s
+        pose = truth.piece_poses[placed.letter]
+        true = cells @ pose[:3, :3].T + pose[:3, 3]
+        expected = np.array([run.backend.layout.cell_center(c) for c in placed.cells])
+        err = np.max(np.min(np.linalg.norm(expected[:, None] - true[None], axis=2), axis=1))
+        count += bool(err < PLACED_TOLERANCE)
+    return count
+
+
+def execute(run: Run, progress: TextIO | None = None, interval_s: float = 1.0,
+            max_ticks: int | None = None, timeout_s: float | None = None) -> RunReport:
+    """Tick the run to the end (with live progress when `progress` is a stream) and report it."""
+    from trees.runner import run as tick_loop
+
+    observers: list[Any] = []
+    if progress is not None:
+        observers.append(ProgressPrinter(run, progress, interval_s))
+    log_path = run.settings.log_path
+    if log_path:
+        from logs.writer import open_run_log
+
+        log_path = log_path.replace("{seed}", str(run.settings.seed))
+        run.logger = open_run_log(log_path, run.mission.name, run.settings.log_config, clock=run.backend.clock,
+                                  layout=run.backend.layout)
+        run.logger.log_tree(run.mission.tree)
+        observers.append(run.logger)
+    wall0 = time.monotonic()
+    try:
+        result = tick_loop(run.mission, run.backend.clock, observers=observers, before_tick=[run.before_tick],
+                           max_ticks=max_ticks, timeout_s=timeout_s)
+    finally:
+        if run.logger is not None:
+            run.logger.finish()
+        run.backend.close()
+    wall = time.monotonic() - wall0
+    world = run.world
+    by_cat = {c.value: n for c, n in world.failures.by_category().items()}
+    kinds: dict[str, int] = {}
+    for f in world.failures.history:
+        key = f"{f.category.value}/{f.kind}"
+        kinds[key] = kinds.get(key, 0) + 1
+    success = result.succeeded and world.assembly.complete
+    verified = _verified_safe(run)
+    lost = sum(1 for e in world.pieces.estimates.values() if e.location is PieceLocation.UNKNOWN)
+    return RunReport(
+        mission=run.mission.name, seed=run.settings.seed, success=success, status=result.status.value,
+        stopped_by=result.stopped_by, pieces_placed=len(world.assembly.placed), pieces_total=len(PIECE_LETTERS),
+        verified_placed=verified, robot_time=result.sim_time, wall_time=wall, regrasps=world.plan.regrasps,
+        trajectory_length=world.plan.trajectory_length, failures=by_cat, failure_kinds=kinds,
+        remedies=list(world.failures.remedies), faults=[f.fault for f in world.failures.faults],
+        collisions=run.safety.collisions, joint_limit_violations=run.safety.joint_limit_violations,
+        lost_pieces=lost if not success else 0, log_path=str(log_path) if log_path else None,
+    )
+
+
+def _verified_safe(run: Run) -> int:
+    try:
+        return _verified(run)
+    except Exception:  # noqa: BLE001 - the renderer may be closed; evaluation must not mask the run's result
+        return -1
+
+
+def run_mission_file(path: str | Path, seed: int | None = None, progress: TextIO | None = None,
+                     overrides: Mapping[str, Any] | None = None, **kw: Any) -> RunReport:
+    """Build and execute one mission; the entry point of `soma run` for assembly missions and of trials."""
+    return execute(build_run(path, seed, overrides), progress, **kw)
+
+
+def is_wired_mission(mission_path: str | Path) -> bool:
+    """Whether a mission has a `driver:` section (it needs the cell wiring rather than a bare tree)."""
+    from trees.mission import parse_yaml
+
+    try:
+        data = parse_yaml(Path(mission_path).read_text(encoding="utf-8"), str(mission_path))
+    except (OSError, MissionError):
+        return False
+    return isinstance(data, dict) and "driver" in data
+
+
+FAILURE_CATEGORIES = tuple(c.value for c in FailureCategory)
+__all__ = ["GroundTruthObserver", "ProgressPrinter", "Run", "RunReport", "RunSettings", "build_run", "execute",
+           "is_wired_mission", "run_mission_file", "settings_from_mission"]
