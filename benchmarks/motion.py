@@ -10,7 +10,7 @@ partial assembly, and its target orientation can rest on the table):
 Naive: one IK solution per pose (the nearest to the current joints), hardware limits only, no guard, no
 collision checks, no regrasp, the first grasp. Guarded: skills.motion.pick_place.
 Every plan is validated independently: software limits (default margins), velocity/acceleration limits,
-the guard on every straight move and at joint-move end points, fcl collisions along every trajectory, and
+the guard on every straight move and where each joint move ends, fcl collisions along every trajectory, and
 the piece's final cells. Planning time is wall clock and process CPU time (the machine is shared).
 
     .venv/bin/python benchmarks/motion.py [--n 500] [--seed 0]
@@ -80,12 +80,26 @@ def _staging_point(rng, radius: tuple[float, float] | None = None) -> tuple[floa
     raise RuntimeError("no staging point in that radius band")
 
 
+def _back_shoulder_starts(kin: M0609Kinematics) -> list[np.ndarray]:
+    """Collision-free, non-singular back-shoulder configurations holding the tool down above the cell."""
+    scene = CollisionScene(kin)
+    starts = []
+    for x, y in ((0.30, 0.10), (0.30, -0.10), (0.35, 0.25), (0.25, -0.25)):
+        pose = np.eye(4)
+        pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+        pose[:3, 3] = (x, y, 0.35)
+        for sol in kin.ik(pose, reference_q=HOME):
+            if sol.sol_space >= 4 and not violations(sol.q, kin.limits) and not scene.in_collision(sol.q, 0.02):
+                starts.append(sol.q)
+    return starts
+
+
 def make_tasks(n: int, seed: int, kin: M0609Kinematics) -> list[tuple[str, PickPlaceTask]]:
     """n feasible tasks, families in the fixed proportions, deterministic for a seed."""
     rng = np.random.default_rng(seed)
     names = [f for f, _ in FAMILIES]
     weights = np.array([w for _, w in FAMILIES])
-    back = [s.q for s in kin.ik(kin.fk(HOME), reference_q=HOME) if s.sol_space >= 4]
+    back = _back_shoulder_starts(kin)
     tasks: list[tuple[str, PickPlaceTask]] = []
     while len(tasks) < n:
         family = names[rng.choice(len(names), p=weights)]

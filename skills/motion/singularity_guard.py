@@ -11,7 +11,7 @@ world_model.robot.posx and is not a property of the arm):
 When the guard fires on a candidate, the planner tries, in this order: another IK branch, a split of the
 rotation through an intermediate waypoint, a regrasp; each decision carries the reason.
 
-Where it applies: every sample of a straight Cartesian move, and the end points of joint moves. The inside of
+Where it applies: every sample of a straight Cartesian move, and where each joint move ends. The inside of
 a joint-interpolated move may pass a singular set (that is how the arm changes IK branch; joint interpolation
 is well defined there and the controller does no Cartesian control) but never a joint limit.
 """
@@ -133,10 +133,10 @@ def violations(qs: np.ndarray, limits: JointLimits, config: GuardConfig = GuardC
 
 
 def joint_move_violations(qs: np.ndarray, limits: JointLimits, config: GuardConfig = GuardConfig()) -> list[str]:
-    """The guard on a joint-interpolated move: full checks at its end points, joint limits in between."""
+    """The guard on a joint-interpolated move: full checks where it ends, joint limits all along. Its start is
+    where the arm already is (checked as the end of the motion before, or the state the plan starts from)."""
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
-    found = violations(qs[[0, -1]], limits, config)
-    found = [r for r in found if "between samples" not in r]
+    found = violations(qs[-1:], limits, config)
     found += [r for r in violations(qs, limits, config) if r.startswith("joint limit") and r not in found]
     return found
 
