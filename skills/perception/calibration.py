@@ -47,6 +47,15 @@ class HandEyeCalibration:
     board_rotation_spread: float
     num_poses: int
 
+    def acceptable(self, max_position_spread: float = 0.002, max_rotation_spread: float = np.radians(0.5),
+                   min_poses: int = 10) -> bool:
+        """Whether the calibration is consistent enough to use (the calibration mission's check)."""
+        return (
+            self.num_poses >= min_poses
+            and self.board_position_spread <= max_position_spread
+            and self.board_rotation_spread <= max_rotation_spread
+        )
+
 
 @dataclass(frozen=True)
 class CameraCalibration:
@@ -166,6 +175,21 @@ def calibrate_hand_eye(
     mean_rotation = orthonormalize(sum(b[:3, :3] for b in boards))
     rotation_spread = float(np.sqrt(np.mean([rotation_angle(mean_rotation.T @ b[:3, :3]) ** 2 for b in boards])))
     return HandEyeCalibration(camera_to_flange, method, position_spread, rotation_spread, len(boards))
+
+
+def hand_eye_from_images(
+    flange_to_base: Sequence[np.ndarray], images: Sequence[np.ndarray], intrinsics: CameraIntrinsics,
+    distortion: np.ndarray | None = None, method: str = "tsai",
+) -> HandEyeCalibration:
+    """Hand-eye calibration from the flange poses the arm reported and the board image taken at each; images
+    where the board is not found are skipped (the result's num_poses says how many were used)."""
+    flanges, boards = [], []
+    for flange, image in zip(flange_to_base, images, strict=True):
+        corners = find_chessboard(image)
+        if corners is not None:
+            flanges.append(flange)
+            boards.append(board_pose(corners, intrinsics, distortion))
+    return calibrate_hand_eye(flanges, boards, method)
 
 
 def calibration_camera_poses(

@@ -14,6 +14,7 @@ from skills.perception.calibration import (
     calibration_camera_poses,
     find_chessboard,
     hand_eye_error,
+    hand_eye_from_images,
     load_calibration,
     save_calibration,
 )
@@ -109,3 +110,17 @@ def test_bad_calibration_files_give_a_clear_error(tmp_path, text, message):
         load_calibration(path)
     with pytest.raises(CalibrationFileError, match="cannot read"):
         load_calibration(tmp_path / "missing.yaml")
+
+
+def test_hand_eye_from_images_skips_frames_without_a_board_and_checks_consistency():
+    rng = np.random.default_rng(2)
+    flanges, images = [], []
+    for camera in calibration_camera_poses(BOARD):
+        flanges.append(camera @ invert(TRUE_MOUNT))
+        images.append(render_chessboard(invert(camera) @ BOARD, K, rng=rng))
+    images[5] = np.full_like(images[5], 128)  # the board was not in view
+    result = hand_eye_from_images(flanges, images, K)
+    assert result.num_poses == 11 and result.acceptable()
+    translation, rotation = hand_eye_error(result.camera_to_flange, TRUE_MOUNT)
+    assert translation < 0.001 and np.degrees(rotation) < 0.5
+    assert not result.acceptable(min_poses=12)

@@ -124,3 +124,21 @@ def test_partly_hidden_piece_behind_a_tall_block():
         position, rotation = errors(result.detections[0], pieces[0].pose)
         assert position < 0.0015 and rotation < 3.0
         assert len(result.unexplained) == 1  # the block
+
+
+def test_perception_pass_updates_tracks_and_map(apart_scene):
+    from skills.perception.pipeline import perceive_scene
+    from world_model.point_map import PointMap
+    from world_model.tracking import PieceTracker
+
+    pieces, views = apart_scene
+    tracker, point_map = PieceTracker(), PointMap(voxel_size=0.002)
+    first = perceive_scene(views[:3], 0.0, tracker, point_map, letters="VLTZABP")
+    second = perceive_scene(views[2:], 1.0, tracker, point_map, letters="VLTZABP")
+    assert not first.rejected and not second.rejected
+    assert not second.too_uncertain
+    for piece in pieces:
+        estimate = tracker.estimate(piece.letter)
+        assert estimate.updates == 2
+        assert np.linalg.norm(estimate.position - piece.pose[:3, 3]) < 0.001
+    assert len(point_map.views) == 6 and len(point_map) > 20000
