@@ -28,10 +28,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "perception"))
 
 import numpy as np  # noqa: E402
-from tqdm import tqdm  # noqa: E402
-
 from scene_render import placed_cells, placed_pose, random_partial_assembly  # noqa: E402
 from sim_harness import STAGING_CENTRE, SimCell, orbit_poses  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
 from skills.perception.calibration import hand_eye_error  # noqa: E402
 from skills.perception.cloud import view_points  # noqa: E402
 from skills.perception.depth_filter import clean_burst  # noqa: E402

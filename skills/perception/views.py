@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from drivers.interfaces import CameraFrame
 from world_model.robot.tooling import CameraIntrinsics
 
 
@@ -21,3 +23,11 @@ class DepthView:
     rgb: np.ndarray | None  # (H, W, 3) uint8 or None
     intrinsics: CameraIntrinsics
     camera_to_base: np.ndarray  # (4, 4)
+
+
+def view_from_burst(frames: Sequence[CameraFrame], intrinsics: CameraIntrinsics, camera_to_base: np.ndarray) -> DepthView:
+    """Filter a burst of driver frames (temporal + spatial) into one view taken from `camera_to_base`."""
+    from skills.perception.depth_filter import clean_burst
+
+    depth, rgb = clean_burst([f.depth for f in frames], [f.rgb for f in frames])
+    return DepthView(depth, rgb, intrinsics, np.asarray(camera_to_base, dtype=float))

@@ -44,3 +44,16 @@ def test_spatial_filter_keeps_invalid_pixels_invalid():
 def test_temporal_color_filter_is_the_integer_mean():
     frames = [np.full((2, 2, 3), v, np.uint8) for v in (10, 20, 30, 40, 50)]
     assert np.all(temporal_color_filter(frames) == 30)
+
+
+def test_view_from_a_burst_of_driver_frames():
+    from drivers.interfaces import CameraFrame
+    from skills.perception.views import view_from_burst
+    from world_model.robot.tooling import D435I
+
+    rng = np.random.default_rng(1)
+    frames = [CameraFrame(np.zeros((480, 640, 3), np.uint8), (0.4 + rng.normal(0, 0.002, (480, 640))).astype(np.float32),
+                          0.1 * k) for k in range(5)]
+    view = view_from_burst(frames, D435I.intrinsics, np.eye(4))
+    assert view.depth.shape == (480, 640) and abs(float(np.median(view.depth)) - 0.4) < 0.0005
+    assert view.depth.std() < 0.002 / np.sqrt(5) * 1.05
