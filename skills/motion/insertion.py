@@ -10,7 +10,7 @@ world_model.puzzle, not repeated here.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -84,10 +84,31 @@ def insertion_grasps(letter: str, orientation: int, anchor: Cell, placed_cells: 
     return tuple(g for g, b in zip(grasps, blocked, strict=True) if not b)
 
 
+@cache
+def _reach_box(letter: str, orientation: int) -> tuple[Cell, Cell]:
+    """Cell-index bounds (relative to the anchor) of every cube the orientation's grasps could touch."""
+    _, volumes = _grasp_volumes(letter, orientation)
+    if len(volumes) == 0:
+        return (0, 0, 0), (-1, -1, -1)
+    lo = np.floor(volumes[:, :, 0, :].min(axis=(0, 1)) / CUBE).astype(int)
+    hi = np.floor(np.minimum(volumes[:, :, 1, :].max(axis=(0, 1)), 10.0) / CUBE).astype(int)
+    return tuple(int(v) for v in lo), tuple(int(v) for v in hi)
+
+
+@lru_cache(maxsize=200_000)
+def _graspable_cached(letter: str, orientation: int, anchor: Cell, nearby: frozenset[Cell]) -> bool:
+    return bool(insertion_grasps(letter, orientation, anchor, nearby))
+
+
 def graspable(placement, placed_cells: Iterable[Cell]) -> bool:
     """The action-mask predicate: some grasp can insert this placement (piece, orientation, anchor) straight
-    down into the partial assembly `placed_cells` with the fingers clear of it and of the fixture."""
-    return bool(insertion_grasps(placement.piece, placement.orientation, tuple(placement.anchor), placed_cells))
+    down into the partial assembly `placed_cells` with the fingers clear of it and of the fixture.
+    Cached on the placed cells a finger could reach, so repeated masks cost a set lookup."""
+    ax, ay, az = anchor = tuple(int(v) for v in placement.anchor)
+    (lx, ly, lz), (hx, hy, hz) = _reach_box(placement.piece, placement.orientation)
+    nearby = frozenset(c for c in placed_cells
+                       if lx <= c[0] - ax <= hx and ly <= c[1] - ay <= hy and lz <= c[2] - az <= hz)
+    return _graspable_cached(placement.piece, placement.orientation, anchor, nearby)
 
 
 GraspablePredicate = Callable[[object, Iterable[Cell]], bool]

@@ -157,3 +157,18 @@ def test_last_cube_into_a_full_layer_has_no_room_for_fingers():
     if p is not None:
         assert insertion_grasps("L", p.orientation, p.anchor, placed) == () or all(
             g.tcp[2] >= 1.5 for g in insertion_grasps("L", p.orientation, p.anchor, placed))
+
+
+def test_cached_graspable_agrees_with_the_full_check_on_random_assemblies():
+    import random
+
+    rng = random.Random(3)
+    cube = [(x, y, z) for x in range(3) for y in range(3) for z in range(3)]
+    for letter in PIECE_LETTERS:
+        options = placements(letter, cube)
+        for _ in range(6):
+            placed = [c for c in cube if rng.random() < 0.4]
+            for p in options[:: max(1, len(options) // 12)]:
+                free = [c for c in placed if c not in p.cells]
+                full = bool(insertion_grasps(letter, p.orientation, p.anchor, free))
+                assert graspable(p, free) == full
