@@ -26,6 +26,7 @@ from skills.perception.calibration import (
 )
 from skills.perception.depth_filter import clean_burst
 from skills.perception.rigid import invert, make_transform, rotation_z
+from skills.perception.viewpoints import REACHABLE_AZIMUTHS, inspection_poses
 from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT
 from world_model.puzzle.pieces import piece_by_name
@@ -35,40 +36,10 @@ FLANGE_TO_TCP = make_transform(np.eye(3), [0.0, 0.0, TCP_OFFSET])
 HOME = np.deg2rad([0.0, 0.0, 90.0, 0.0, 90.0, 0.0])
 
 
-# The RG2 housing and fingers hide the lower part of the wrist camera's image (rows below ~250), so views
-# put their target in the upper part of the image: pitched up by this angle about the optical x axis.
-TARGET_PITCH = float(np.arctan2(115.0, 615.0))
-
-
-def look_at(eye, target, right_hint=(1.0, 0.0, 0.0), pitch: float = TARGET_PITCH) -> np.ndarray:
-    """Optical-frame pose (x right, y down, z forward) at `eye` that sees `target` `pitch` rad above the
-    image centre."""
-    eye, target = np.asarray(eye, float), np.asarray(target, float)
-    z = target - eye
-    z /= np.linalg.norm(z)
-    x = np.asarray(right_hint, float) - np.dot(right_hint, z) * z
-    x /= np.linalg.norm(x)
-    aimed = np.column_stack([x, np.cross(z, x), z])
-    c, s = np.cos(pitch), np.sin(pitch)
-    tilt = np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
-    return make_transform(aimed @ tilt, eye)
-
-
-# Azimuths (deg, about the target) from which the arm can reach an oblique view of the staging area.
-REACHABLE_AZIMUTHS = (140.0, 200.0, 260.0, 320.0)
-
-
 def orbit_poses(centre, count: int, distance: float = 0.55, tilt_deg: float = 30.0,
                 azimuths=REACHABLE_AZIMUTHS):
-    """A top view plus `count - 1` views tilted around `centre` from the given azimuths."""
-    centre = np.asarray(centre, float)
-    poses = [look_at(centre + [0.0, 0.0, distance], centre)]
-    for k in range(count - 1):
-        a = np.radians(azimuths[k % len(azimuths)])
-        d = distance * np.sin(np.radians(tilt_deg))
-        eye = centre + [d * np.cos(a), d * np.sin(a), distance * np.cos(np.radians(tilt_deg))]
-        poses.append(look_at(eye, centre, right_hint=(-np.sin(a), np.cos(a), 0.0)))
-    return poses
+    """The perceive skill's inspection views (skills.perception.viewpoints) around `centre`."""
+    return inspection_poses(centre, count, distance, tilt_deg, azimuths)
 
 
 @dataclass
