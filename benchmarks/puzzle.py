@@ -8,8 +8,8 @@ Prints a table of medians (the machine is noisy) and ends with
 - "cold": in this process after `solver.clear_caches()` (orientations, board, search tables, symmetries);
   S on the last line is the cold time to enumerate all solutions;
 - "warm": every table already built.
-Import time is timed in fresh processes too (`python -c 'import world_model.puzzle.solver'`), next to a bare
-`import numpy`, which is most of it.
+Import time is timed in fresh processes too: numpy, then our modules, as the environment runs them (with
+PYTHONDONTWRITEBYTECODE=1, as on the shared machine, every import compiles) and with .pyc files cached.
 Run: .venv/bin/python benchmarks/puzzle.py [--repeats 5] [--fresh 7] [--states 300] [--seed 0] [--expectimax]
 """
 
@@ -17,10 +17,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 
@@ -51,6 +53,8 @@ def median_ms(fn: Callable[[], object], repeats: int, cold: bool) -> tuple[float
 _FRESH_PROBE = """
 import json, time
 start = time.perf_counter()
+import numpy
+numpy_done = time.perf_counter()
 from world_model.puzzle import solver
 imported = time.perf_counter()
 time.sleep(0.05)
@@ -59,19 +63,31 @@ wall, cpu = time.perf_counter(), time.process_time()
 found = solver.first_solution(cube)
 wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
 assert found is not None and len(found) == 7
-print(json.dumps({"import_ms": (imported - start) * 1e3, "first_ms": wall * 1e3, "first_cpu_ms": cpu * 1e3}))
+print(json.dumps({
+    "numpy_ms": (numpy_done - start) * 1e3,
+    "ours_ms": (imported - numpy_done) * 1e3,
+    "first_ms": wall * 1e3,
+    "first_cpu_ms": cpu * 1e3,
+}))
 """
 
 
-def fresh_process_ms(runs: int) -> tuple[float, float, float]:
-    """Medians over `runs` new interpreters of (import ms, first cube solution ms, its CPU ms)."""
-    rows = []
-    for _ in range(runs):
-        out = subprocess.run([sys.executable, "-c", _FRESH_PROBE], capture_output=True, text=True, check=True)
-        rows.append(json.loads(out.stdout))
-    return tuple(
-        statistics.median(row[key] for row in rows) for key in ("import_ms", "first_ms", "first_cpu_ms")
-    )
+def fresh_process_ms(runs: int, cached_bytecode: bool = False) -> dict[str, float]:
+    """Medians over `runs` new interpreters of the probe's timings (ms). With `cached_bytecode`, the
+    interpreters may write and reuse .pyc files (in a temporary folder), after one warm-up run."""
+    env = dict(os.environ)
+    with tempfile.TemporaryDirectory() as cache:
+        if cached_bytecode:
+            env.pop("PYTHONDONTWRITEBYTECODE", None)
+            env["PYTHONPYCACHEPREFIX"] = cache
+        rows = []
+        for run in range(runs + cached_bytecode):
+            out = subprocess.run(
+                [sys.executable, "-c", _FRESH_PROBE], capture_output=True, text=True, check=True, env=env
+            )
+            if run >= cached_bytecode:
+                rows.append(json.loads(out.stdout))
+    return {key: statistics.median(row[key] for row in rows) for key in rows[0]}
 
 
 def process_ms(code: str, runs: int) -> float:
@@ -136,14 +152,16 @@ def revealed_one_at_a_time_value() -> tuple[float, int]:
     return value(0, 127), len(memo)
 
 
-def per_item_ms(items, fn) -> list[float]:
-    """Wall time of fn(item) in ms for each item."""
-    out = []
+def per_item_ms(items, fn) -> tuple[list[float], list[float]]:
+    """Wall and CPU time of fn(item) in ms for each item (on a shared machine a wall-time maximum is
+    mostly a preemption; the CPU time says what the call itself cost)."""
+    wall, cpu = [], []
     for item in items:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fn(item)
-        out.append((time.perf_counter() - start) * 1e3)
-    return out
+        wall.append((time.perf_counter() - start) * 1e3)
+        cpu.append((time.process_time() - start_cpu) * 1e3)
+    return wall, cpu
 
 
 def main() -> int:
@@ -166,12 +184,14 @@ def main() -> int:
     rng = random.Random(args.seed)
     rows: list[tuple[str, float, str]] = []
 
-    import_ms, fresh_first, fresh_first_cpu = fresh_process_ms(args.fresh)
-    numpy_process = process_ms("import numpy", args.fresh)
+    fresh = fresh_process_ms(args.fresh)
+    cached = fresh_process_ms(args.fresh, cached_bytecode=True)
     solver_process = process_ms("import world_model.puzzle.solver", args.fresh)
+    numpy_process = process_ms("import numpy", args.fresh)
     first_cold, _ = median_ms(lambda: solver.first_solution(CUBE_CELLS), args.repeats * 4, cold=True)
     first_warm, first = median_ms(lambda: solver.first_solution(CUBE_CELLS), args.repeats * 20, cold=False)
     assert first is not None and len(first) == 7
+    fresh_first = fresh["first_ms"]
     rows.append(
         (
             f"first solution, fresh process ({args.fresh} processes)",
@@ -179,10 +199,13 @@ def main() -> int:
             f"target <= {TARGETS_MS['first']:.0f} ms; last line",
         )
     )
-    rows.append(("first solution, fresh process, CPU time", fresh_first_cpu, ""))
+    rows.append(("first solution, fresh process, CPU time", fresh["first_cpu_ms"], ""))
     rows.append(("first solution, cold (solver.clear_caches())", first_cold, ""))
     rows.append(("first solution, warm", first_warm, ""))
-    rows.append(("import world_model.puzzle.solver, fresh process", import_ms, "numpy included"))
+    bytecode = "no .pyc" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "as the environment has it"
+    rows.append(("import numpy, fresh process", fresh["numpy_ms"], bytecode))
+    rows.append(("import world_model.puzzle.solver after numpy, fresh process", fresh["ours_ms"], bytecode))
+    rows.append(("import world_model.puzzle.solver after numpy, .pyc cached", cached["ours_ms"], ""))
     rows.append(
         ("process `python -c 'import world_model.puzzle.solver'`", solver_process, "start-up included")
     )
@@ -217,28 +240,30 @@ def main() -> int:
             completer.memo.clear()
             return completer.completable(*state)
 
-        times = per_item_ms(states, check)
+        times, cpu = per_item_ms(states, check)
         share = sum(check(s) for s in states) / len(states)
         label = "buildable" if buildable else "cover only"
         rows.append(
             (
                 f"completion check ({label}), {len(states)} random states, {share:.0%} completable",
                 statistics.median(times),
-                f"p90 {np.percentile(times, 90):.2f}, max {max(times):.1f} ms"
+                f"p90 {np.percentile(times, 90):.2f}, max {max(times):.1f} ms (CPU: p90 "
+                f"{np.percentile(cpu, 90):.2f}, max {max(cpu):.1f})"
                 + (f"; target <= {TARGETS_MS['completion']:.0f} ms" if buildable else ""),
             )
         )
 
     sample = rng.sample(all_ids, min(2000, len(all_ids)))
-    order_times = per_item_ms(sample, lambda ids: assembly.order_ids(cube, ids))
+    order_times, order_cpu = per_item_ms(sample, lambda ids: assembly.order_ids(cube, ids))
     rows.append(
         (
             f"executable order of a solution, {len(sample)} solutions",
             statistics.median(order_times),
-            f"max {max(order_times):.3f} ms; target <= {TARGETS_MS['order']:.0f} ms",
+            f"max {max(order_times):.3f} ms (CPU max {max(order_cpu):.3f}); "
+            f"target <= {TARGETS_MS['order']:.0f} ms",
         )
     )
-    best_times = per_item_ms(sample[:500], lambda ids: assembly.best_order_ids(cube, ids))
+    best_times, _ = per_item_ms(sample[:500], lambda ids: assembly.best_order_ids(cube, ids))
     rows.append(("best order by cost (exact over subsets), 500 solutions", statistics.median(best_times), ""))
 
     if args.expectimax:

@@ -1,5 +1,6 @@
 """Completion of partial assemblies, and the cube's bitset oracle for the policy."""
 
+import functools
 import random
 
 import numpy as np
@@ -147,3 +148,46 @@ def test_completer_memoises_per_state():
     first = completer.completion(occ, rem)
     assert len(completer.memo) == 1
     assert completer.completion(occ, rem) is first
+
+
+@functools.cache
+def figure_solutions(name):
+    from world_model.puzzle.board import board_of
+    from world_model.puzzle.figure import named_figure
+
+    board = board_of(named_figure(name).cells)
+    return board, solver.solution_ids(board)
+
+
+@given(
+    st.sampled_from(["bathtub", "chair", "steps"]),
+    st.integers(0, 10**6),
+    st.integers(2, 6),
+    st.booleans(),
+)
+def test_parity_cut_search_agrees_with_the_plain_cover_search_on_other_figures(name, seed, k, buildable):
+    """Pieces of a solution plus one random extra placement: the Completer (which cuts branches by
+    checkerboard parity) against every exact cover from the solver's plain search."""
+    board, solutions = figure_solutions(name)
+    rng = random.Random(seed)
+    placed = list(rng.sample(rng.choice(solutions), k))
+    occ = 0
+    for pid in placed:
+        occ |= board.masks[pid]
+    extra = rng.randrange(len(board.masks))
+    if not occ & board.masks[extra] and board.piece_of[extra] not in {board.piece_of[p] for p in placed}:
+        placed.append(extra)
+        occ |= board.masks[extra]
+    used = sum(1 << board.piece_of[p] for p in placed)
+    covers = solver.cover_ids(board, occ, used)
+    if buildable:
+        expected = any(assembly.order_ids(board, c, occ) is not None for c in covers)
+    else:
+        expected = bool(covers)
+    found = Completer(board, buildable=buildable).completion(occ, ALL & ~used)
+    assert (found is not None) == expected
+    if found is not None:
+        assert sorted(found) in [sorted(c) for c in covers]
+        if buildable:
+            done = [board.placements[p] for p in placed]
+            assert assembly.is_executable([board.placements[p] for p in found], board.cells, placed=done)

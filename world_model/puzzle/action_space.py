@@ -17,15 +17,15 @@ from functools import cache
 import numpy as np
 
 from world_model.puzzle.pieces import PIECE_LETTERS, PIECES, piece_by_name
-from world_model.puzzle.placements import Cell, Placement, placements
-from world_model.puzzle.rotations import orientations
+from world_model.puzzle.placements import Cell, Placement, orientation_table, placements
+from world_model.puzzle.rotations import orientation_array, orientations
 
 CUBE_SIDE = 3
 N_CELLS = 27
 FULL_MASK = (1 << N_CELLS) - 1
 ALL_PIECES_MASK = (1 << len(PIECES)) - 1
 
-ORIENTATION_COUNTS: tuple[int, ...] = tuple(len(orientations(p.cells)) for p in PIECES)
+ORIENTATION_COUNTS: tuple[int, ...] = tuple(len(orientation_array(p.cells)) for p in PIECES)
 ORIENTATION_OFFSETS: tuple[int, ...] = tuple(int(v) for v in np.cumsum((0,) + ORIENTATION_COUNTS[:-1]))
 N_ORIENTATIONS = sum(ORIENTATION_COUNTS)
 N_ACTIONS = N_ORIENTATIONS * N_CELLS
@@ -92,32 +92,26 @@ def action_cells(index: int) -> tuple[Cell, ...]:
 
 
 def _tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    piece = np.empty(N_ACTIONS, dtype=np.int64)
-    orientation = np.empty(N_ACTIONS, dtype=np.int64)
-    anchor = np.empty(N_ACTIONS, dtype=np.int64)
-    inside = np.zeros(N_ACTIONS, dtype=bool)
-    bits = np.zeros(N_ACTIONS, dtype=np.uint32)
-    for piece_index, p in enumerate(PIECES):
-        for k, shape in enumerate(orientations(p.cells)):
-            base = (ORIENTATION_OFFSETS[piece_index] + k) * N_CELLS
-            for a in range(N_CELLS):
-                ax, ay, az = index_cell(a)
-                i = base + a
-                piece[i], orientation[i], anchor[i] = piece_index, k, a
-                cells = [(x + ax, y + ay, z + az) for x, y, z in shape]
-                if all(0 <= v < CUBE_SIDE for c in cells for v in c):
-                    inside[i] = True
-                    bits[i] = cells_mask(cells)
-    for table in (piece, orientation, anchor, inside, bits):
-        table.setflags(write=False)
+    # All 92 orientations x 27 anchors at once; action = orientation row * 27 + anchor index.
+    table = orientation_table()
+    anchors = np.array(CUBE_CELLS, dtype=np.int64)  # row a is cell index a
+    cells = anchors[None, :, None, :] + table.shapes[:, None, :, :]  # (92, 27, 4, 3); V padded by a repeat
+    inside = ((cells >= 0) & (cells < CUBE_SIDE)).all(axis=(2, 3)).reshape(-1)
+    index = cells @ np.array((1, CUBE_SIDE, CUBE_SIDE * CUBE_SIDE), dtype=np.int64)
+    bits = np.bitwise_or.reduce(np.int64(1) << np.where(inside.reshape(-1, N_CELLS, 1), index, 0), axis=2)
+    bits = np.where(inside, bits.reshape(-1), 0).astype(np.uint32)
+    piece = np.repeat(table.piece, N_CELLS)
+    orientation = np.repeat(table.orientation, N_CELLS)
+    anchor = np.tile(np.arange(N_CELLS, dtype=np.int64), N_ORIENTATIONS)
+    for array in (piece, orientation, anchor, inside, bits):
+        array.setflags(write=False)
     return piece, orientation, anchor, inside, bits
 
 
+CUBE_CELLS: tuple[Cell, ...] = tuple(index_cell(i) for i in range(N_CELLS))
 ACTION_PIECE, ACTION_ORIENTATION, ACTION_ANCHOR, ACTION_INSIDE, ACTION_BITS = _tables()
 INSIDE_ACTIONS: np.ndarray = np.flatnonzero(ACTION_INSIDE)
 INSIDE_ACTIONS.setflags(write=False)
-
-CUBE_CELLS: tuple[Cell, ...] = tuple(index_cell(i) for i in range(N_CELLS))
 
 
 def placement_action(placement: Placement) -> int:
