@@ -66,3 +66,27 @@ def test_path_check_is_sound_against_dense_sampling(a, b):
     if dense_hit:
         assert not check.free
     assert check.checks <= n + 1
+
+
+def test_sweep_radii_bound_every_primitive_corner():
+    # Soundness of the certified path checks: each moving primitive's corners lie within the radius the
+    # scene uses for every joint before it.
+    rng = np.random.default_rng(4)
+    order = {"link_1": 1, "link_2": 2, "link_3": 3, "link_4": 4, "link_5": 5, "link_6": 6, "rg2_body": 6,
+             "rg2_finger_left": 6, "rg2_finger_right": 6, "camera_link": 6}
+    SCENE.set_cell_contents()
+    SCENE.set_held(None)
+    for _ in range(40):
+        q = rng.uniform(-3, 3, 6)
+        prim, _ = SCENE.part_poses(q, 0.055)
+        radii = SCENE._sweep_radii()
+        frames = KIN.frame_poses(q, tuple(f"link_{i}" for i in range(1, 7)))
+        for p, pose in zip(SCENE.primitives, prim, strict=True):
+            if p.link == "base_link":
+                continue
+            h = p.half_extents_local()
+            corners = np.array([[sx * h[0], sy * h[1], sz * h[2]] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+            world = corners @ pose[:3, :3].T + pose[:3, 3]
+            for j in range(order[p.link]):
+                origin = frames[j][:3, 3]
+                assert np.max(np.linalg.norm(world - origin, axis=1)) <= radii[j] + 1e-9, (p.link, j)

@@ -20,6 +20,10 @@ import numpy as np
 from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 from world_model.robot.kinematics import URDF_PATH, M0609Kinematics
 
+# Largest distance of any moving collision primitive, or of a held piece, from the chain of link origins
+# link_2 ... link_6 -> TCP (the elbow cylinder's corner, 0.099 m, is the largest; tested).
+SKELETON_REACH = 0.11
+
 # A placed or held cube is shrunk by this much on every side so that face contact is not collision.
 CUBE_CONTACT_SLACK = 0.0005
 
@@ -278,11 +282,15 @@ class CollisionScene:
         frames = self._last_frames
         joints = frames[self._joint_frame_rows]
         points = frames[self._joint_frame_rows[1:] + [len(frames) - 1], :3, 3]
-        reach = 0.12 + 0.09  # the largest primitive's half diagonal plus a held piece's reach beyond the TCP
-        # Distance to the joint's origin bounds the distance to its axis; cheaper, slightly conservative.
+        # Every moving primitive (and a held piece of up to 3 cubes) lies within SKELETON_REACH of the chain
+        # of link origins ending at the TCP, and distance to an axis is convex along that chain, so the largest
+        # point distance plus the reach bounds every part. Distance to the joint's origin bounds the distance
+        # to its axis (cheaper, slightly conservative). link_1's own cylinder sits within 0.2 m of J1.
         distance = np.linalg.norm(points[None, :, :] - joints[:, None, :3, 3], axis=2)
         distance[self._upper_tri] = 0.0  # points before joint i do not move with it
-        return distance.max(axis=1) + reach
+        radii = distance.max(axis=1) + SKELETON_REACH
+        radii[0] = max(radii[0], 0.2)
+        return radii
 
     def check_joint_path(self, waypoints, finger_half_opening: float = 0.0, ignore_groups: tuple[str, ...] = (),
                          max_step: float = math.radians(1.0)) -> PathCheck:
