@@ -1,4 +1,4 @@
-"""The hardware interfaces skills see: `Arm`, `Gripper`, `Camera` (and `Clock` from drivers.clock).
+"""The hardware interfaces skills see: `Arm`, `Gripper`, `Camera`, and `Clock` (re-exported from drivers.clock).
 
 All commands are non-blocking: a motion starts and `status()` reports its progress, so a behaviour-tree
 tick never waits. SI units throughout (rad, m, s, N); poses are 4x4 homogeneous transforms in the robot
@@ -14,7 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drivers.clock import Clock
 from world_model.robot.tooling import CameraIntrinsics
+
+__all__ = [
+    "Arm", "ArmTimeoutError", "Camera", "CameraFrame", "CartesianSolver", "Clock", "DriverError", "Gripper",
+    "IKError", "JointTrajectory", "MotionStatus", "OperatorStopError",
+]
 
 
 class MotionStatus(enum.Enum):

@@ -107,3 +107,14 @@ def test_a_halted_motion_stops_the_arm(sim, run_until):
     assert abs(sim.arm.joint_positions()[0] - stopped_at) < 0.02  # braked within a couple of degrees
     assert abs(sim.arm.joint_positions()[0] - q1[0]) > 0.3  # and never reached the goal
     assert sim.arm.status() == MotionStatus.STOPPED
+
+
+def test_a_motion_that_cannot_reach_its_goal_fails_with_a_reason(sim, run_until):
+    """Driving the fingers into the table: the servos cannot settle, so the motion ends FAILED."""
+    q0 = sim.arm.joint_positions()
+    q1 = q0 + np.array([0.0, 0.8, 0.0, 0.0, 0.0, 0.0])  # would put the TCP 6 cm below the table top
+    sim.arm.move_joint(_move(q0, q1, 1.0))
+    assert run_until(sim, lambda: sim.arm.status() != MotionStatus.MOVING, 5.0)
+    assert sim.arm.status() == MotionStatus.FAILED
+    assert "did not settle" in sim.arm.last_error
+    assert sim.ground_truth().tcp_pose[2, 3] > sim.ground_truth().table_z  # the fingertips stand on the table

@@ -54,3 +54,43 @@ def test_intrinsics_project_a_known_point_onto_its_pixel(sim):
     on_table = np.abs(world[2] - gt.table_z) < 0.006
     assert on_table.mean() > 0.8
     assert np.max(np.abs(world[2][on_table] - gt.table_z)) < 0.006
+
+
+def test_a_marker_renders_where_the_pinhole_model_projects_it():
+    """A small sphere placed in the scene lands on the pixel the intrinsics and true mount predict (0.3 px)."""
+    from drivers.clock import SimClock
+    from drivers.sim.backend import HOME_JOINTS
+    from drivers.sim.camera import SimCamera, true_mounting
+    from drivers.sim.layouts import random_layout
+    from drivers.sim.randomization import nominal_domain
+    from drivers.sim.scene import build_scene_xml
+    from drivers.sim.world import SimWorld
+    from world_model.cell_layout import DEFAULT_LAYOUT
+
+    domain = nominal_domain()
+    poses = random_layout(np.random.default_rng(0), DEFAULT_LAYOUT.staging, {k: 0.025 for k in domain.pieces}, 0.0)
+    plain = SimWorld(build_scene_xml(DEFAULT_LAYOUT, domain, poses))
+    plain.data.qpos[plain.arm_qpos_adr] = HOME_JOINTS
+    # A point off the optical axis in both directions, 0.3 m in front of the camera.
+    marker = (plain.body_pose("link_6") @ true_mounting(domain) @ np.array([0.031, -0.017, 0.30, 1.0]))[:3]
+    xml = build_scene_xml(DEFAULT_LAYOUT, domain, poses).replace(
+        "<worldbody>", f'<worldbody><geom name="marker" type="sphere" size="0.006" pos="{marker[0]} {marker[1]} '
+                       f'{marker[2]}" rgba="1 0 1 1" contype="0" conaffinity="0"/>', 1)
+    world = SimWorld(xml)
+    world.data.qpos[world.arm_qpos_adr] = HOME_JOINTS
+    world.refresh_kinematics()
+    camera = SimCamera(world, SimClock(), domain, np.random.default_rng(0))
+    depth = camera.capture().depth
+    flange = world.body_pose("link_6")
+    cam = flange @ true_mounting(domain)
+    p = np.linalg.inv(cam) @ np.append(marker, 1.0)
+    intr = camera.intrinsics
+    expected_u = intr.fx * p[0] / p[2] + intr.cx
+    expected_v = intr.fy * p[1] / p[2] + intr.cy
+    # The silhouette from depth near the prediction (shading would bias a colour threshold to the lit side).
+    window = np.zeros(depth.shape, bool)
+    window[int(expected_v) - 25:int(expected_v) + 25, int(expected_u) - 25:int(expected_u) + 25] = True
+    v, u = np.nonzero(window & (depth > 0.28) & (depth < 0.33))
+    assert len(u) > 200
+    assert abs(u.mean() - expected_u) < 0.15 and abs(v.mean() - expected_v) < 0.15
+    camera.close()

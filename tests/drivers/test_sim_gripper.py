@@ -53,3 +53,17 @@ def test_grip_on_a_piece_holds_it_by_friction_with_the_law_force(bench):
     assert backend.ground_truth().held_pieces == ()
     assert backend.ground_truth().piece_poses["V"][2, 3] < gt.table_z + 0.05  # it fell back down
     backend.close()
+
+
+def test_the_benchmark_harness_places_a_piece_at_its_target(bench):
+    from drivers.sim import make_sim
+
+    backend = make_sim(seed=4)
+    harness = bench.Harness(backend)
+    target = bench.episode_targets(backend.ground_truth(), np.random.default_rng(0))["T"]
+    holding, in_tool = harness.pick("T")
+    assert holding
+    harness.place("T", target, in_tool)
+    assert harness.placed_within_tolerance("T", target)
+    assert backend.ground_truth().held_pieces == ()
+    backend.close()
