@@ -141,22 +141,23 @@ def match_pieces(
     if not occupied.any():
         return []
     rows, cols = np.nonzero(occupied)
+    row_lo, row_hi, col_lo, col_hi = int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max())
+    height, width = observed.shape
     results: list[Hypothesis] = []
     for letter, model in models.items():
         for footprint in model.footprints:
             g = footprint.heights
             a, b = g.shape
-            # Offsets where the piece covers at least the bounding box corner cells of what was seen.
-            for dx in range(rows.max() - a + 1, rows.min() + 1):
-                for dy in range(cols.max() - b + 1, cols.min() + 1):
-                    if dx < 0 or dy < 0 or dx + a > observed.shape[0] or dy + b > observed.shape[1]:
-                        continue
+            # Offsets where the piece covers every occupied cell's row and column range and stays on the grid.
+            for dx in range(max(0, row_hi - a + 1), min(row_lo, height - a) + 1):
+                for dy in range(max(0, col_hi - b + 1), min(col_lo, width - b) + 1):
                     placed = np.zeros_like(observed)
                     placed[dx : dx + a, dy : dy + b] = g
-                    mismatched = int(np.count_nonzero(known & (placed != observed)))
+                    differs = placed != observed
+                    mismatched = int(np.count_nonzero(known & differs))
                     if mismatched > max_mismatch:
                         continue
-                    matched = int(np.count_nonzero(occupied & (placed == observed)))
+                    matched = int(np.count_nonzero(occupied & ~differs))
                     offset = make_transform(np.eye(3), [dx * model.cube_size, dy * model.cube_size, 0.0])
                     pose = grid.lattice_to_base @ offset @ footprint.model_in_lattice
                     results.append(Hypothesis(letter, footprint.orientation, pose, matched, mismatched))
