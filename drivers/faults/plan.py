@@ -4,7 +4,7 @@
 - a number, or `{at: t}`: the first moment the sim/wall clock reads >= t seconds;
 - an event name, or `{event: NAME, count: n, delay: d}`: the n-th occurrence (default 1) of a driver event,
   d seconds later (default 0). Events: grip, open, move_joint, move_line, capture, detect, and transport
-  (the first arm motion command after a grip that holds an object).
+  (an arm motion command while the gripper holds an object; count 1 is the lift right after the grasp).
 `params` are per fault (see FAULT_KINDS); every entry fires once.
 """
 

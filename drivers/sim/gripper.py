@@ -33,7 +33,6 @@ class SimGripper(Gripper):
         self._qadr = [m.joint(n).qposadr[0] for n in FINGER_JOINTS]
         self._dadr = [m.joint(n).dofadr[0] for n in FINGER_JOINTS]
         self._pad = m.geom(FINGER_GEOMS[0]).id
-        self._pads = {m.geom(g).id for g in FINGER_GEOMS}
         self._target = RG2.stroke_max
         self._gripping = False
         self._law = FORCE_LAW

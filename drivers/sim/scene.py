@@ -2,10 +2,12 @@
 domain parameters: table, areas, fixture, the M0609 with the RG2 and the wrist D435i, and the seven pieces.
 
 Physics settings (chosen for >= 20x real time with every piece present): 2 ms step (the paper's PyBullet ran
-at 4.2 ms), implicit-fast integration (stiff servos stay stable), elliptic friction cones with impratio 10 (less
-creep of a held piece than pyramidal cones), 20 solver iterations at tolerance 1e-6. (MuJoCo 4's body sleeping
-was 3x faster but let the fingers pass through a sleeping piece, so it stays off.) Contacts: pieces collide with the table, the fixture, each other,
-the fingers and the wrist; the arm never collides with the table or itself.
+at 4.2 ms; at 3-4 ms grasps became unreliable), implicit-fast integration (stiff servos stay stable), elliptic
+friction cones with impratio 10, the Newton solver with 30 iterations at tolerance 1e-6 and 50 line-search
+iterations (10 made grasps unstable). MuJoCo 4's body sleeping was 3x faster but let the fingers pass through
+a sleeping piece, so it stays off. Contacts: pieces collide with the table, the fixture, each other, the finger
+pads (explicit pairs) and the wrist; the finger pads also touch the table; the arm never collides with the
+table or itself.
 """
 
 from __future__ import annotations
