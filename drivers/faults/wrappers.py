@@ -40,6 +40,10 @@ class FaultyGripper(Gripper):
         self._injector = injector
         injector.set_action("grasp_slip", self._slip)
 
+    def __getattr__(self, name: str):
+        # Backend extras (e.g. the simulator's close) pass through unchanged.
+        return getattr(self.inner, name)
+
     def _slip(self, spec) -> str:
         width = self.inner.width()
         self.inner.grip(min(width + float(spec.params["loosen"]), RG2.stroke_max), RG2.force_min)
@@ -177,6 +181,10 @@ class FaultyCamera(Camera):
     def __init__(self, inner: Camera, injector: FaultInjector) -> None:
         self.inner = inner
         self._injector = injector
+
+    def __getattr__(self, name: str):
+        # Backend extras (e.g. the simulator's close) pass through unchanged.
+        return getattr(self.inner, name)
 
     @property
     def intrinsics(self) -> CameraIntrinsics:

@@ -169,3 +169,14 @@ def test_operator_stop_halts_the_arm_and_blocks_motion_until_released(cell):
     cell.step(0.7)  # the stop lasted from 0.45 s to 1.45 s
     drivers.arm.move_joint(_move(drivers.arm.joint_positions(), np.zeros(6)))
     assert [e.fault for e in rec.events] == ["operator_stop"]
+
+
+def test_install_puts_faulty_drivers_on_the_backend_and_records_events(cell):
+    from drivers.faults import install
+
+    recorded: list[FaultEvent] = []
+    drivers = install(cell, [{"when": 0.05, "fault": "camera_blackout", "params": {"duration": 1.0}}], recorded.append)
+    assert cell.camera is drivers.camera and cell.arm is drivers.arm and cell.gripper is drivers.gripper
+    cell.step(0.1)
+    assert not cell.camera.capture().depth.any()
+    assert [e.fault for e in recorded] == ["camera_blackout"]
