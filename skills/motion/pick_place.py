@@ -297,19 +297,36 @@ class PickPlacePlanner:
             decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} retreat: {why}"))
             return None
         lim = self.kin.limits
+        placed_table = dict(rest, placed=cube_centers_in(released, letter))
+        # The executed trajectories are checked again (the spline through the line waypoints, each leg of a
+        # split joint move) in the scene each one runs in: what is checked is what is executed.
+        lines = {}
+        for name, joints, scene_table, scene_held, half in (
+            ("descend to pick", descent_a, table, None, half_open),
+            ("lift", lift, rest, held, half_closed),
+            ("descend to place", descent_b, rest, held, half_closed),
+            ("retreat", retreat, placed_table, None, half_open),
+        ):
+            traj = time_parameterize(joints, lim, LINE_SPEED_SCALE)
+            self._set_scene(task, scene_table, scene_held)
+            why = self._segment_clear(traj.positions, half)
+            if why:
+                decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} {name} (executed spline): {why}"))
+                return None
+            lines[name] = traj
 
-        def line_trajectory(joints: np.ndarray) -> JointTrajectory:
-            # Every 4th 5 mm waypoint is plenty for the spline; the driver executes the line itself.
-            return time_parameterize(np.vstack([joints[:-1:4], joints[-1:]]), lim, LINE_SPEED_SCALE)
+        def legs(waypoints: np.ndarray, text: str, half: float, holding: bool) -> list[MotionSegment]:
+            return [MotionSegment(f"{label}: {text}" + (f" ({k + 1}/{len(waypoints) - 1})" if len(waypoints) > 2 else ""),
+                                  "joint", time_parameterize(waypoints[k:k + 2], lim), "", half, holding)
+                    for k in range(len(waypoints) - 1)]
 
         segments = [
-            MotionSegment(f"{label}: to above pick", "joint", time_parameterize(transit_a, lim), "", half_open),
-            MotionSegment(f"{label}: descend to pick", "line", line_trajectory(descent_a), "close", half_open),
-            MotionSegment(f"{label}: lift", "line", line_trajectory(lift), "", half_closed, True),
-            MotionSegment(f"{label}: to above place", "joint", time_parameterize(transit_b, lim), "", half_closed, True),
-            MotionSegment(f"{label}: descend to place", "line", line_trajectory(descent_b), "open",
-                          half_closed, True),
-            MotionSegment(f"{label}: retreat", "line", line_trajectory(retreat), "", half_open),
+            *legs(transit_a, "to above pick", half_open, False),
+            MotionSegment(f"{label}: descend to pick", "line", lines["descend to pick"], "close", half_open),
+            MotionSegment(f"{label}: lift", "line", lines["lift"], "", half_closed, True),
+            *legs(transit_b, "to above place", half_closed, True),
+            MotionSegment(f"{label}: descend to place", "line", lines["descend to place"], "open", half_closed, True),
+            MotionSegment(f"{label}: retreat", "line", lines["retreat"], "", half_open),
         ]
         return segments, retreat[-1], Transfer(pick, place, width, insertion, tcp_in_piece)
 
