@@ -4,16 +4,23 @@ identification by geometry, and registration of each piece model to its points, 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from skills.perception.cloud import view_points
-from skills.perception.identification import Hypothesis, TableRaster, match_pieces, observe_grid, table_raster
+from skills.perception.identification import (
+    Hypothesis,
+    TableRaster,
+    decompose,
+    match_pieces,
+    observe_grid,
+    table_raster,
+)
 from skills.perception.piece_models import PieceModel, all_piece_models
 from skills.perception.registration import ModelFit, RegistrationSettings, register_to_model
-from skills.perception.rigid import apply
+from skills.perception.rigid import apply, invert
 from skills.perception.segmentation import Segment, segment_objects, split_by_color
 from skills.perception.table_plane import Plane, fit_table_plane, split_table
 from skills.perception.views import DepthView
@@ -166,6 +173,15 @@ def _split_touching(
     segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[tuple[Segment, list[_Candidate]]]:
+    return _split_by_color(segment, plane, table, cameras, models, settings, rng) or _split_by_shape(
+        segment, plane, table, cameras, models, settings, rng
+    )
+
+
+def _split_by_color(
+    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
+    settings: DetectionSettings, rng: np.random.Generator,
+) -> list[tuple[Segment, list[_Candidate]]]:
     # Touching pieces form one voxel component; their colours usually differ, so try 2 then 3 colour parts.
     for parts in (2, 3):
         pieces = split_by_color(segment, parts)
@@ -182,6 +198,55 @@ def _split_touching(
         else:
             return fitted
     return []
+
+
+def _split_by_shape(
+    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
+    settings: DetectionSettings, rng: np.random.Generator,
+) -> list[tuple[Segment, list[_Candidate]]]:
+    # Same-coloured touching pieces: explain the merged footprint by an exact cover of pieces side by side,
+    # fit each to the points inside its own cubes, and keep the first cover whose every fit is acceptable.
+    grid = observe_grid(segment.points, plane, settings.cube_size, table)
+    margin = settings.registration.inlier_distance
+    for cover in decompose(grid, models):
+        fits: list[tuple[Hypothesis, ModelFit]] = []
+        for hypothesis in cover:
+            model = models[hypothesis.letter]
+            local = apply(invert(hypothesis.pose), segment.points)
+            inside = np.zeros(len(local), dtype=bool)
+            for centre in model.cell_centers():
+                inside |= np.all(np.abs(local - centre) <= model.cube_size / 2 + margin, axis=1)
+            if inside.sum() < settings.min_segment_points:
+                break
+            points = segment.points[inside]
+            if len(points) > settings.max_fit_points:
+                points = points[rng.choice(len(points), settings.max_fit_points, replace=False)]
+            fits.append((hypothesis, register_to_model(points, model, hypothesis.pose, settings.registration)))
+        else:
+            # Each point goes to the fitted piece whose surface it is nearest.
+            distances = np.column_stack([
+                models[h.letter].tree.query(apply(invert(f.pose), segment.points))[0] for h, f in fits
+            ])
+            owner = np.argmin(distances, axis=1)
+            result = []
+            for k, (hypothesis, fit) in enumerate(fits):
+                mine = owner == k
+                part = Segment(segment.points[mine], None if segment.colors is None else segment.colors[mine])
+                coverage = _coverage(models[hypothesis.letter], fit.pose, cKDTree(part.points), cameras, margin)
+                candidate = _Candidate(hypothesis, _refit_quality(part.points, models[hypothesis.letter], fit), coverage)
+                if not _acceptable(candidate, settings):
+                    break
+                result.append((part, [candidate]))
+            else:
+                return result
+    return []
+
+
+def _refit_quality(points: np.ndarray, model: PieceModel, fit: ModelFit) -> ModelFit:
+    sample = points if len(points) <= 2000 else points[:: len(points) // 2000 + 1]
+    distance, _ = model.tree.query(apply(invert(fit.pose), sample))
+    inliers = distance < 0.003
+    return replace(fit, inlier_fraction=float(inliers.mean()), num_points=len(points))
 
 
 def _assign_letters(

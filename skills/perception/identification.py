@@ -163,3 +163,62 @@ def match_pieces(
                     results.append(Hypothesis(letter, footprint.orientation, pose, matched, mismatched))
     results.sort(key=lambda h: (h.mismatched, -h.matched))
     return results[:max_hypotheses]
+
+
+def match_sub_footprints(grid: ObservedGrid, models: dict[str, PieceModel]) -> list[Hypothesis]:
+    """Piece placements whose every column was seen at exactly the piece's height, whatever lies around
+    them: candidates for one of several touching pieces. Largest first."""
+    observed = grid.heights
+    results: list[Hypothesis] = []
+    height, width = observed.shape
+    for letter, model in models.items():
+        for footprint in model.footprints:
+            g = footprint.heights
+            a, b = g.shape
+            columns = g > 0
+            for dx in range(height - a + 1):
+                for dy in range(width - b + 1):
+                    window = observed[dx : dx + a, dy : dy + b]
+                    if not np.array_equal(window[columns], g[columns]):
+                        continue
+                    offset = make_transform(np.eye(3), [dx * model.cube_size, dy * model.cube_size, 0.0])
+                    pose = grid.lattice_to_base @ offset @ footprint.model_in_lattice
+                    results.append(Hypothesis(letter, footprint.orientation, pose, int(columns.sum()), 0))
+    results.sort(key=lambda h: -h.matched)
+    return results
+
+
+def decompose(grid: ObservedGrid, models: dict[str, PieceModel], max_pieces: int = 3,
+              max_covers: int = 8) -> list[list[Hypothesis]]:
+    """Ways to explain every occupied column of the grid by 2..max_pieces distinct pieces side by side, each
+    showing all its columns at exactly its heights (an exact cover of the occupied cells)."""
+    occupied = {tuple(c) for c in np.argwhere(grid.heights > 0)}
+    cells_of: list[tuple[Hypothesis, frozenset]] = []
+    for hypothesis in match_sub_footprints(grid, models):
+        model = models[hypothesis.letter]
+        footprint = model.footprints[hypothesis.orientation]
+        # Recover the offset from the pose: the lattice position of the footprint's corner.
+        corner = np.linalg.solve(grid.lattice_to_base[:3, :3], hypothesis.pose[:3, 3] - grid.lattice_to_base[:3, 3])
+        corner -= footprint.model_in_lattice[:3, 3]
+        dx, dy = (int(round(v / model.cube_size)) for v in corner[:2])
+        columns = frozenset((dx + i, dy + j) for i, j in np.argwhere(footprint.heights > 0))
+        cells_of.append((hypothesis, columns))
+    covers: list[list[Hypothesis]] = []
+
+    def search(uncovered: frozenset, chosen: list[tuple[Hypothesis, frozenset]]) -> None:
+        if len(covers) >= max_covers:
+            return
+        if not uncovered:
+            if len(chosen) >= 2:
+                covers.append([h for h, _ in chosen])
+            return
+        if len(chosen) == max_pieces:
+            return
+        target = min(uncovered)
+        letters = {h.letter for h, _ in chosen}
+        for hypothesis, columns in cells_of:
+            if target in columns and columns <= uncovered and hypothesis.letter not in letters:
+                search(uncovered - columns, [*chosen, (hypothesis, columns)])
+
+    search(frozenset(occupied), [])
+    return covers

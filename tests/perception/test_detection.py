@@ -82,16 +82,22 @@ def test_seven_pieces_apart_are_all_identified_and_localised(apart_scene):
         assert np.all(np.linalg.eigvalsh(d.covariance) > 0)
 
 
-def test_touching_pieces_are_separated_and_identified():
-    # L flat, T flat pushed against its long side, V standing against the T's end: faces in contact.
+@pytest.mark.parametrize("same_colour", [False, True])
+def test_touching_pieces_are_separated_and_identified(same_colour):
+    # L and T flat, P standing, pushed together face to face: one voxel component. Distinct colours are
+    # split by colour; same-coloured pieces by an exact cover of the merged footprint.
     s = DEFAULT_LAYOUT.cube_size
     x, y = 0.25, 0.30
+    grey = (0.6, 0.6, 0.62)
     pieces = [
-        PlacedPiece("L", resting_pose("L", 0, 0.0, (x, y)), PALETTE["L"]),
-        PlacedPiece("T", resting_pose("T", 0, 0.0, (x, y + 2 * s + 0.0002)), PALETTE["T"]),
-        PlacedPiece("P", resting_pose("P", 0, 0.0, (x + 3 * s + 0.0002, y + s)), PALETTE["P"]),
+        PlacedPiece("L", resting_pose("L", 0, 0.0, (x, y)), grey if same_colour else PALETTE["L"]),
+        PlacedPiece("T", resting_pose("T", 0, 0.0, (x, y + 2 * s + 0.0002)), grey if same_colour else PALETTE["T"]),
+        PlacedPiece("P", resting_pose("P", 0, 0.0, (x + 3 * s + 0.0002, y + s)), grey if same_colour else PALETTE["P"]),
     ]
     views = render_views(pieces, 3, centre=np.array([x + 2 * s, y + 1.5 * s, 0.0]))
+    points, colors, _ = detection.fuse_views(views, 4)
+    plane = detection.fit_table_plane(points)
+    assert len(segment_objects(points[detection.split_table(points, plane, 0.004)[1]], None)) == 1
     result = detection.detect_pieces(views)
     assert_all_found(result, pieces)
 
