@@ -366,16 +366,17 @@ def _install_faults(run: Run, section: Any) -> Any:
 
 
 def _verified(run: Run) -> int:
-    truth = run.backend.ground_truth()
+    from skills.nodes.geometry import assembly_point
     from world_model.puzzle.pieces import piece_by_name
 
+    truth = run.backend.ground_truth()
     count = 0
     for placed in run.world.assembly.placed:
         s = truth.domain.pieces[placed.letter].cube_size
         cells = np.array(piece_by_name(placed.letter).cells, dtype=float) * s
         pose = truth.piece_poses[placed.letter]
         true = cells @ pose[:3, :3].T + pose[:3, 3]
-        expected = np.array([run.backend.layout.cell_center(c) for c in placed.cells])
+        expected = np.array([assembly_point(run.backend.layout, c, truth.table_z) for c in placed.cells])
         err = np.max(np.min(np.linalg.norm(expected[:, None] - true[None], axis=2), axis=1))
         count += bool(err < PLACED_TOLERANCE)
     return count

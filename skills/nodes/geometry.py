@@ -28,6 +28,7 @@ QUARTER_TURNS = (
 )
 HOUSING_BELOW_TCP = RG2.flange_to_tcp - RG2.body_size[2]  # m from the TCP up to the housing's underside
 HOUSING_MARGIN = 0.005
+PLACE_GAP = 0.0012  # m of extra spacing per cell in the assembly
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,7 +139,20 @@ def _grasp_runs(cells: tuple[Cell, ...], cube_size: float, blocked: frozenset[Ce
                 continue
             key = (axis, tuple(lo), tuple(hi))
             found[key] = GraspRun((lo + hi) / 2.0, axis, int(c[2]), width)
-    return tuple(sorted(found.values(), key=lambda r: (float(np.linalg.norm((r.centre - com)[:2])), -r.layer)))
+    # A single cube held far from the centre of mass lets the piece swing: longer runs, nearer the centre first.
+    return tuple(sorted(found.values(), key=lambda r: (float(np.linalg.norm((r.centre - com)[:2]))
+                                                       - 0.6 * (r.width / cube_size - 1), -r.layer)))
+
+
+def assembly_point(layout: CellLayout, cell: np.ndarray, table_z: float | None = None) -> np.ndarray:
+    """Where the centre of a (possibly fractional) figure cell goes. Cells are spaced a little wider than a
+    cube and kept off the fixture, so a cube a fraction of a millimetre large, or a slight yaw error, does not
+    make neighbours collide on the way down."""
+    s = layout.cube_size
+    pitch = np.array([s + PLACE_GAP, s + PLACE_GAP, s])
+    floor = layout.table_height if table_z is None else table_z
+    corner = np.array(layout.assembly_origin) + [PLACE_GAP, PLACE_GAP, floor]
+    return corner + pitch * (np.asarray(cell, dtype=float) + 0.5)
 
 
 def top_down_pose(position: np.ndarray, yaw: float) -> np.ndarray:
@@ -201,15 +215,13 @@ def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: fr
         return []
     k, offset, runs = found
     rot = QUARTER_TURNS[k]
-    s = layout.cube_size
     out = []
     for run in runs:
         target_centre = rot @ run.centre + offset
         pick_pos = grid.world(run.centre)
         pick_yaw = grid.yaw + (math.pi / 2 if run.axis == 1 else 0.0)
-        place_pos = np.array(layout.cell_center((0, 0, 0))) + s * target_centre
         # The assembly stands on the same table the piece rests on, wherever that table really is.
-        place_pos[2] += grid.origin[2] - grid.cube_size / 2 - layout.table_height
+        place_pos = assembly_point(layout, target_centre, grid.origin[2] - grid.cube_size / 2)
         place_yaw = pick_yaw - grid.yaw + k * math.pi / 2
         out.append(Transfer(top_down_pose(pick_pos, pick_yaw), top_down_pose(place_pos, place_yaw), run.width, run))
     return out

@@ -18,6 +18,7 @@ from skills.nodes.base import (
     cell_of,
     report,
 )
+from skills.nodes.geometry import assembly_point
 from skills.nodes.look import capture_view, update_estimates, view_tcp
 from skills.nodes.steps import Step, StepFailure, StepRunner
 from trees.engine import Param, Port, StatefulAction, Status, SyncAction, register_node
@@ -120,10 +121,8 @@ class Verify(_Look):
         except RuntimeError as exc:
             report(self, "camera_no_data", f"verification failed: {exc}", last.letter)
             return FAILURE
-        expected = np.array([cell.layout.cell_center(c) for c in last.cells])
         table_z = self.read("map").table_z
-        if table_z is not None:
-            expected[:, 2] += table_z - cell.layout.table_height
+        expected = np.array([assembly_point(cell.layout, c, table_z) for c in last.cells])
         obs = next((o for o in observations if o.letter == last.letter), None)
         if obs is None:
             report(self, "misplaced", f"piece {last.letter} is not seen in the assembly", last.letter)

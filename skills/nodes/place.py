@@ -46,17 +46,24 @@ class PlanGrasp(SyncAction):
             return FAILURE
         q_now = cell.arm.joint_positions()
         code = "no_ik"
+        high = cell.layout.table_height + cell.motion.transport_height
+        best = None
         for transfer in transfers:
-            high = cell.layout.table_height + cell.motion.transport_height
-            q_pick, code = joint_goal(cell, at_height(transfer.pick_tcp, high), q_now)
-            if q_pick is None:
-                continue
-            q_place, code = joint_goal(cell, at_height(transfer.place_tcp, high), q_pick)
-            if q_place is None:
-                continue
-            plan.grasp = GraspPlan(choice.letter, transfer.pick_tcp, transfer.place_tcp, transfer.width,
-                                   q_pick, q_place)
-            return SUCCESS
+            # The fingers are symmetric, so either closing direction grasps; the place pose turns with it.
+            for flip in (np.eye(4), np.diag([-1.0, -1.0, 1.0, 1.0])):
+                pick, place = transfer.pick_tcp @ flip, transfer.place_tcp @ flip
+                q_pick, code = joint_goal(cell, at_height(pick, high), q_now, any_closing_direction=False)
+                if q_pick is None:
+                    continue
+                q_place, code = joint_goal(cell, at_height(place, high), q_pick, any_closing_direction=False)
+                if q_place is None:
+                    continue
+                cost = float(np.max(np.abs(q_pick - q_now)) + np.max(np.abs(q_place - q_pick)))
+                if best is None or cost < best[0]:
+                    best = (cost, GraspPlan(choice.letter, pick, place, transfer.width, q_pick, q_place))
+            if best is not None:
+                plan.grasp = best[1]
+                return SUCCESS
         plan.rejected.add((choice.letter, choice.cells))
         report(self, code, f"no joint solution for any grasp of {choice.letter}", choice.letter)
         return FAILURE

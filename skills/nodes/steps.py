@@ -20,9 +20,11 @@ from drivers.interfaces import (
     MotionStatus,
     OperatorStopError,
 )
+from skills.motion.cartesian import interpolate_poses, straight_line
 from skills.motion.singularity_guard import violations
 from skills.motion.trajectory import time_parameterize
 from skills.nodes.cell import Cell
+from world_model.robot.kinematics import solution_space
 
 LOST_GRIP_POLLS = 8  # consecutive polls without a detected object before a held piece counts as lost
 StepKind = Literal["joint", "line", "open", "grip", "dwell"]
@@ -97,6 +99,45 @@ def joint_trajectory(q0: np.ndarray, q1: np.ndarray, speed_fraction: float) -> J
     return JointTrajectory(traj.times, traj.positions)
 
 
+def line_joints(kin, q_now: np.ndarray, end: np.ndarray) -> tuple[np.ndarray | None, str]:
+    """Joint waypoints of the straight TCP line to `end`: skills.motion's incremental solver, and where it
+    stalls, the full IK on the same branch at 1 cm steps."""
+    path = straight_line(kin, q_now, end, tol=2e-4)
+    if path.ok:
+        return path.joints, ""
+    branch = solution_space(q_now)
+    joints = [np.asarray(q_now, dtype=float)]
+    for pose in interpolate_poses(kin.fk(q_now), end, linear_step=0.01)[1:]:
+        sols = kin.ik(pose, reference_q=joints[-1], branches=(branch,), tol=2e-4)
+        if not sols:
+            return None, path.reason
+        q = min((s.q for s in sols), key=lambda q: float(np.max(np.abs(q - joints[-1]))))
+        if float(np.max(np.abs(q - joints[-1]))) > math.radians(12.0):
+            return None, f"{path.reason}; the same-branch IK jumps"
+        joints.append(q)
+    return np.array(joints), ""
+
+
+def line_trajectory(joints: np.ndarray, start: np.ndarray, end: np.ndarray, speed: float,
+                    velocity_limits: np.ndarray) -> JointTrajectory:
+    """Times for the joint waypoints of a straight TCP line: a cosine speed profile at mean `speed` m/s,
+    stretched until every joint stays under 90 % of its velocity limit."""
+    length = float(np.linalg.norm(end[:3, 3] - start[:3, 3]))
+    n = len(joints)
+    if n < 2:
+        return JointTrajectory(np.array([0.0, 0.05]), np.stack([joints[0], joints[0]]))
+    duration = max(length / speed, 0.1)
+    tau = np.arccos(1.0 - 2.0 * np.linspace(0.0, 1.0, n)) / np.pi
+    for _ in range(20):
+        times = tau * duration
+        vel = np.abs(np.diff(joints, axis=0) / np.maximum(np.diff(times), 1e-9)[:, None])
+        ratio = float((vel / velocity_limits).max())
+        if ratio <= 0.9:
+            break
+        duration *= ratio / 0.85
+    return JointTrajectory(times, joints)
+
+
 class StepRunner:
     """Runs steps in order; `poll(now)` returns 'running', 'done' or a StepFailure."""
 
@@ -151,8 +192,14 @@ class StepRunner:
                 self._from_tcp = self.cell.kin().fk(q_now)
                 arm.move_joint(joint_trajectory(q_now, goal, motion.joint_speed_fraction))
             elif step.kind == "line":
-                self._from_tcp = self.cell.kin().fk(arm.joint_positions())
-                arm.move_line([step.tcp], step.speed or motion.line_speed)
+                q_now = arm.joint_positions()
+                self._from_tcp = self.cell.kin().fk(q_now)
+                joints, reason = line_joints(self.cell.kin(), q_now, step.tcp)
+                if joints is None:
+                    start = np.round(1000 * self._from_tcp[:3, 3]).tolist()
+                    return StepFailure("no_ik", f"{step.name}: the straight line from {start} mm fails ({reason})")
+                arm.move_joint(line_trajectory(joints, self._from_tcp, step.tcp, step.speed or motion.line_speed,
+                                               np.asarray(self.cell.kin().limits.velocity)))
             elif step.kind == "open":
                 gripper.open(step.width or None)
             elif step.kind == "grip":

@@ -9,7 +9,14 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from skills.nodes.geometry import grasp_runs, plan_transfers, quarter_turn_to, resting_grid
+from skills.nodes.geometry import (
+    PLACE_GAP,
+    assembly_point,
+    grasp_runs,
+    plan_transfers,
+    quarter_turn_to,
+    resting_grid,
+)
 from world_model.cell_layout import DEFAULT_LAYOUT
 from world_model.puzzle.figure import CUBE
 from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name
@@ -46,9 +53,9 @@ def test_transfer_lands_every_cube_on_its_cell(letter, yaw, data):
     t = transfers[0]
     move = t.place_tcp @ np.linalg.inv(t.pick_tcp)
     moved = centres @ move[:3, :3].T + move[:3, 3]
-    expected = np.array([DEFAULT_LAYOUT.cell_center(c) for c in target.cells]) + [0, 0, table_z]
+    expected = np.array([assembly_point(DEFAULT_LAYOUT, c, table_z) for c in target.cells])
     err = np.max(np.min(np.linalg.norm(moved[:, None] - expected[None], axis=2), axis=1))
-    assert err < 1e-6
+    assert err <= 3 * PLACE_GAP  # cubes are a cube apart; cells a cube plus the gap (at most 2 cells each way)
     assert abs(t.place_tcp[2, 2] + 1.0) < 1e-9  # still pointing straight down
 
 
