@@ -9,7 +9,8 @@ Pure algorithms on numpy arrays (BT nodes wrap them thinly). Choices made here, 
   robust kernel); the covariance is read from the point-to-plane normal equations at the solution.
 - A piece pose is that of a model frame centred on the piece's centroid, so the symmetric equivalents of
   a pose share their position and orientation errors are measured modulo each piece's symmetry group.
-- Touching pieces form one component of the voxel grid and are split by colour, then each part must be
-  explained by one piece; same-coloured touching pieces stay unexplained (reported, not guessed).
+- Touching pieces form one component of the voxel grid and are split by colour, or, when their colours
+  match, by an exact cover of the merged column grid; every part must then be explained by one piece.
+  What cannot be explained is reported as unexplained, not guessed.
 - Nothing here reads simulator ground truth: inputs are depth, colour, intrinsics and camera poses.
 """
