@@ -6,6 +6,7 @@ the remaining pieces go in one at a time, each lowered straight down and resting
 cells by the remaining pieces counts. The search enumerates exact covers of the empty cells (lowest empty
 cell first) and returns the first one that has an executable order; answers are memoised per
 (occupancy bits, remaining pieces mask), so repeated questions, as an expectimax asks them, are free.
+The search cuts branches that checkerboard parity rules out; that never changes an answer.
 """
 
 from __future__ import annotations
