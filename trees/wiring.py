@@ -319,6 +319,9 @@ def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapp
         figure = named_figure(settings.figure)
     backend = make_sim(settings.seed, randomize=settings.randomize)
     world = WorldModel()
+    faulty = None
+    if settings.faults:
+        faulty = _install_faults(backend, settings.faults, world, mission)
     world.assembly.figure_name = figure.name
     world.assembly.figure_cells = tuple(figure.cells)
     if settings.perception == "ground_truth":
@@ -327,6 +330,8 @@ def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapp
         from skills.nodes.observers import CameraObserver
 
         observer = CameraObserver(backend.layout, settings.seed)
+    if faulty is not None:
+        observer = FaultFilteredObserver(observer, faulty)
     commands = CommandChannel([KeyboardCommands()]) if not settings.auto_start else CommandChannel()
     cell = Cell(backend.arm, backend.gripper, backend.camera, observer, commands, backend.layout,
                 policy_path=settings.checkpoint, guard=settings.guard, recovery=settings.recovery,
@@ -341,8 +346,7 @@ def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapp
         board.set(key, value)
     board.set("cell", cell)
     run = Run(mission, settings, backend, world, cell)
-    if settings.faults:
-        run.fault_injector = _install_faults(run, settings.faults)
+    run.fault_injector = faulty
     return run
 
 
@@ -350,19 +354,51 @@ def _always_failure() -> Status:
     return Status.FAILURE
 
 
-def _install_faults(run: Run, section: Any) -> Any:
-    """Apply the mission's fault plan with drivers.faults (issue 6); a clear error while it does not exist."""
+def _install_faults(backend: Any, section: Any, world: WorldModel, mission: Mission) -> Any:
+    """Wrap the backend's drivers with the mission's fault plan (drivers.faults); every fault is recorded in
+    world.failures.faults. Must run before the Cell takes the drivers."""
+    from drivers.faults import FaultPlanError, install
+
     try:
-        from drivers import faults as fault_module
-    except ImportError:
-        raise MissionError(getattr(section, "loc", None) or run.mission.location_of(0),
-                           "faults: the fault injector (drivers.faults) is not installed yet",
-                           "a faults: section", "no faults: section until drivers.faults exists") from None
-    install = getattr(fault_module, "install", None)
-    if install is None:
-        raise MissionError(run.mission.location_of(0), "faults: drivers.faults has no install(run, plan)",
-                           "drivers.faults without install()", "install(backend, plan, record)")
-    return install(run.backend, section, run.world.failures.faults.append)
+        return install(backend, section, world.failures.faults.append)
+    except FaultPlanError as exc:
+        loc = getattr(section, "loc", None) or mission.location_of(0)
+        raise MissionError(loc, f"faults: {exc}") from None
+
+
+@dataclass
+class _Detection:
+    letter: str
+    pose: np.ndarray
+    observation: Any
+
+
+class FaultFilteredObserver:
+    """Passes an observer's results through the fault plan's perception faults (missed, swapped, pose noise)."""
+
+    def __init__(self, inner: Any, faulty: Any) -> None:
+        self.inner = inner
+        self.faulty = faulty
+
+    def observe(self, views: list, letters: tuple[str, ...]) -> list:
+        """The inner observations with the active perception faults applied."""
+        from dataclasses import replace
+
+        observations = self.inner.observe(views, letters)
+        detections = []
+        for obs in observations:
+            pose = np.eye(4)
+            pose[:3, 3] = np.mean(obs.cube_centres, axis=0)
+            detections.append(_Detection(obs.letter, pose, obs))
+        out = []
+        for det in self.faulty.filter_detections(detections):
+            obs = det.observation
+            before = np.eye(4)
+            before[:3, 3] = np.mean(obs.cube_centres, axis=0)
+            delta = det.pose @ np.linalg.inv(before)
+            centres = obs.cube_centres @ delta[:3, :3].T + delta[:3, 3]
+            out.append(replace(obs, letter=det.letter, cube_centres=centres))
+        return out
 
 
 def _verified(run: Run) -> int:
