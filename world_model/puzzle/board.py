@@ -69,9 +69,10 @@ class Board:
     ids_of_piece: tuple[tuple[int, ...], ...]
     full: int
     lowest: tuple[int, ...]  # bit index of each placement's lowest cell (its first cell in (z, y, x) order)
-    rows: PlacementArrays = field(repr=False)
-    placements: PlacementList = field(repr=False)
+    rows: PlacementArrays = field(repr=False)  # the placements as numpy arrays, row = id
+    placements: PlacementList = field(repr=False)  # the Placement of each id, made on first use
     _ids: dict[tuple[int, int], int] = field(default_factory=dict, repr=False)
+    _by_cells: dict[tuple[str, tuple[Cell, ...]], int] = field(default_factory=dict, repr=False)
 
     @property
     def n_cells(self) -> int:
@@ -80,8 +81,10 @@ class Board:
 
     @property
     def id_by_cells(self) -> dict[tuple[str, tuple[Cell, ...]], int]:
-        """Placement id by (piece letter, sorted cells); built on each call, so prefer `id_of_cells`."""
-        return {(p.piece, p.cells): i for i, p in enumerate(self.placements)}
+        """Placement id by (piece letter, sorted cells), built on first use (it makes every Placement)."""
+        if not self._by_cells and self.masks:
+            self._by_cells.update({(p.piece, p.cells): i for i, p in enumerate(self.placements)})
+        return self._by_cells
 
     def bit(self, cell: Cell) -> int:
         """The mask bit of one figure cell."""
