@@ -491,3 +491,28 @@ def is_wired_mission(mission_path: str | Path) -> bool:
 FAILURE_CATEGORIES = tuple(c.value for c in FailureCategory)
 __all__ = ["GroundTruthObserver", "ProgressPrinter", "Run", "RunReport", "RunSettings", "build_run", "execute",
            "is_wired_mission", "run_mission_file", "settings_from_mission"]
+
+
+def cmd_run_wired(args: Any) -> int:
+    """`soma run` for a mission with a `driver:` section: wire the cell, show live progress, print the summary."""
+    import signal
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        run = build_run(args.mission, seed=getattr(args, "seed", None))
+    except MissionError as exc:
+        print(f"soma run: error: {exc}", file=sys.stderr)
+        return 2
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        quiet = getattr(args, "print", "tree") == "quiet"
+        report = execute(run, None if quiet else sys.stdout, interval_s=max(getattr(args, "interval", 1.0), 0.2),
+                         max_ticks=getattr(args, "max_ticks", None), timeout_s=getattr(args, "timeout", None))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(report.summary())
+    if report.stopped_by == "interrupted":
+        return 130
+    return 0 if report.success else 1
