@@ -44,7 +44,7 @@ from world_model.cell_layout import DEFAULT_LAYOUT
 from world_model.puzzle.pieces import PIECE_LETTERS
 from world_model.puzzle.placements import placements
 from world_model.puzzle.rotations import ROTATIONS
-from world_model.robot.collision_scene import CollisionScene
+from world_model.robot.collision_scene import CollisionScene, CubeSet
 from world_model.robot.joint_limits import DEFAULT_LIMITS
 from world_model.robot.kinematics import M0609Kinematics
 
@@ -142,7 +142,8 @@ def validate(plan: PickPlacePlan, task: PickPlaceTask, scene: CollisionScene) ->
     letter = task.piece.letter
     origin = np.asarray(DEFAULT_LAYOUT.assembly_origin)
     assembly = [origin + (np.asarray(c, float) + 0.5) * CUBE for c in task.placed_cells]
-    piece_cubes = cube_centers_in(piece_pose_on_table(task.piece), letter)
+    piece_pose = piece_pose_on_table(task.piece)
+    piece_cubes = cube_centers_in(piece_pose, letter)
     transfers = iter(plan.transfers)
     transfer = next(transfers)
     for segment in plan.segments:
@@ -159,13 +160,14 @@ def validate(plan: PickPlacePlan, task: PickPlaceTask, scene: CollisionScene) ->
         held = None
         if segment.holding:
             held = cube_centers_in(np.linalg.inv(transfer.tcp_in_piece), letter)
-        scene.set_cell_contents({} if segment.holding else {"piece": piece_cubes}, assembly)
+        table = {} if segment.holding else {"piece": CubeSet(piece_cubes, piece_pose[:3, :3])}
+        scene.set_cell_contents(table, assembly)
         scene.set_held(held)
         if not scene.check_joint_path(traj.positions, segment.finger_half_opening).free:
             out.collisions += 1
         if segment.gripper_after == "open":
-            final_pose = transfer.place_pose @ np.linalg.inv(transfer.tcp_in_piece)
-            piece_cubes = cube_centers_in(final_pose, letter)
+            piece_pose = transfer.place_pose @ np.linalg.inv(transfer.tcp_in_piece)
+            piece_cubes = cube_centers_in(piece_pose, letter)
             if not transfer.insertion:  # a tilted place releases above the table: the piece drops onto it
                 piece_cubes[:, 2] -= piece_cubes[:, 2].min() - (DEFAULT_LAYOUT.table_height + CUBE / 2)
             transfer = next(transfers, transfer)

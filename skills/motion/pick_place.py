@@ -33,7 +33,7 @@ from skills.motion.trajectory import JointTrajectory, time_parameterize
 from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 from world_model.puzzle.pieces import piece_by_name
 from world_model.puzzle.rotations import ROTATIONS, normalize, orientations, rotate
-from world_model.robot.collision_scene import CollisionScene
+from world_model.robot.collision_scene import CollisionScene, CubeSet
 from world_model.robot.kinematics import M0609Kinematics, solution_space
 from world_model.robot.posx import rot_z
 
@@ -150,6 +150,11 @@ def cube_centers_in(frame_from_piece: np.ndarray, letter: str) -> np.ndarray:
     """The piece's cube centres expressed in some frame, given that frame's pose of the piece frame."""
     centers = (np.asarray(piece_by_name(letter).cells, float) + 0.5) * CUBE
     return centers @ frame_from_piece[:3, :3].T + frame_from_piece[:3, 3]
+
+
+def piece_cubes(pose: np.ndarray, letter: str) -> CubeSet:
+    """The piece's cubes as collision obstacles for a piece-frame pose (yaw included)."""
+    return CubeSet(cube_centers_in(pose, letter), pose[:3, :3].copy())
 
 
 def _lifted(pose: np.ndarray, height: float = APPROACH) -> np.ndarray:
@@ -290,14 +295,14 @@ class PickPlacePlanner:
             return None
         q_above_place, transit_b, descent_b = reached
         released = place @ np.linalg.inv(tcp_in_piece)
-        self._set_scene(task, dict(rest, placed=cube_centers_in(released, letter)), None)
+        self._set_scene(task, dict(rest, placed=piece_cubes(released, letter)), None)
         retreat = descent_b[::-1]
         why = self._segment_clear(retreat, half_open)
         if why:
             decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} retreat: {why}"))
             return None
         lim = self.kin.limits
-        placed_table = dict(rest, placed=cube_centers_in(released, letter))
+        placed_table = dict(rest, placed=piece_cubes(released, letter))
         # The executed trajectories are checked again (the spline through the line waypoints, each leg of a
         # split joint move) in the scene each one runs in: what is checked is what is executed.
         lines = {}
@@ -345,7 +350,7 @@ class PickPlacePlanner:
             why = "no grasp can insert it without touching placed cubes" if not final_grasps else \
                 "its target orientation cannot rest stably on the table"
             return PickPlacePlan(False, why, planning_time=time.perf_counter() - started)
-        table0 = {f"other{i}": cube_centers_in(piece_pose_on_table(p, self.layout), p.letter)
+        table0 = {f"other{i}": piece_cubes(piece_pose_on_table(p, self.layout), p.letter)
                   for i, p in enumerate(task.other_pieces)}
         area = self.layout.regrasp
         for sequence in sequences:
@@ -376,7 +381,7 @@ class PickPlacePlanner:
                     continue
                 tcp_in_piece = _tcp_in_piece(letter, piece.rotation, tilt.grasp.tcp, tilt.grasp.tool_rotation())
                 pick = piece_pose @ tcp_in_piece
-                table = dict(table0, piece=cube_centers_in(piece_pose, letter))
+                table = dict(table0, piece=piece_cubes(piece_pose, letter))
                 for yaw in self._regrasp_yaws(letter, tilt.new_rotation, tcp_in_piece):
                     attempts += 1
                     if attempts > MAX_REGRASP_ATTEMPTS:
@@ -401,7 +406,7 @@ class PickPlacePlanner:
                 return None
         # The insertion: the final rest's grasps that insert cleanly, mapped through the target rotation.
         piece_pose = piece_pose_on_table(piece, self.layout)
-        table = dict(table0, piece=cube_centers_in(piece_pose, letter))
+        table = dict(table0, piece=piece_cubes(piece_pose, letter))
         for rotation_index in target_rotations(letter, task.target.orientation):
             if _class_of(rotation_index) != sequence[-1]:
                 continue

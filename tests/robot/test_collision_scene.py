@@ -90,3 +90,19 @@ def test_sweep_radii_bound_every_primitive_corner():
             for j in range(order[p.link]):
                 origin = frames[j][:3, 3]
                 assert np.max(np.linalg.norm(world - origin, axis=1)) <= radii[j] + 1e-9, (p.link, j)
+
+
+def test_yawed_table_piece_is_a_rotated_obstacle():
+    from world_model.robot.collision_scene import CubeSet
+    from world_model.robot.posx import rot_z
+
+    tcp = KIN.fk(HOME)[:3, 3]
+    # A cube 35 mm beside the TCP along the closing axis: clear of the closed finger (outer face 22.5 mm)
+    # when axis-aligned (near face at 23 mm), but turned by 45 deg its corner reaches back to 18 mm.
+    centre = tcp + KIN.fk(HOME)[:3, 0] * 0.035
+    SCENE.set_held(None)
+    SCENE.set_cell_contents({"p": CubeSet(np.array([centre]), np.eye(3))}, [])
+    assert not SCENE.in_collision(HOME, 0.0125)
+    SCENE.set_cell_contents({"p": CubeSet(np.array([centre]), rot_z(np.pi / 4))}, [])
+    assert any(c.other.startswith("piece:p") for c in SCENE.inspect(HOME, 0.0125)[0])
+    SCENE.set_cell_contents()

@@ -96,12 +96,26 @@ def robot_primitives(urdf_path: Path = URDF_PATH) -> tuple[Primitive, ...]:
 
 @dataclass(frozen=True, slots=True)
 class Obstacle:
-    """An axis-aligned box in the cell: its name, group ('table', 'fixture', 'assembly', 'piece:<id>')."""
+    """A box in the cell: name, group ('table', 'fixture', 'assembly', 'piece:<id>'), centre, half extents
+    along its own axes, and its rotation (identity: axis-aligned)."""
 
     name: str
     group: str
     center: tuple[float, float, float]
     half: tuple[float, float, float]
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3), compare=False)
+
+    def aabb_half(self) -> np.ndarray:
+        """Half extents of the world-axis-aligned box around it."""
+        return np.abs(self.rotation) @ np.asarray(self.half)
+
+
+@dataclass(frozen=True, slots=True)
+class CubeSet:
+    """The cubes of one piece: their centres (m) and the piece's rotation (a piece on the table is yawed)."""
+
+    centers: np.ndarray
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,10 +136,13 @@ class PathCheck:
     checks: int
 
 
-def cube_obstacles(centers, size: float, group: str, slack: float = CUBE_CONTACT_SLACK) -> list[Obstacle]:
-    """Unit cubes at the given centres as obstacles, shrunk by `slack` so that face contact is free."""
+def cube_obstacles(centers, size: float, group: str, slack: float = CUBE_CONTACT_SLACK,
+                   rotation: np.ndarray | None = None) -> list[Obstacle]:
+    """Unit cubes at the given centres (turned by `rotation`) as obstacles, shrunk by `slack` so that face
+    contact is free."""
     half = size / 2.0 - slack
-    return [Obstacle(f"{group}[{i}]", group, tuple(float(v) for v in c), (half, half, half))
+    rot = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+    return [Obstacle(f"{group}[{i}]", group, tuple(float(v) for v in c), (half, half, half), rot)
             for i, c in enumerate(centers)]
 
 
@@ -169,19 +186,23 @@ class CollisionScene:
         """Replace every obstacle (include `layout_obstacles` to keep the table and fixture)."""
         self.obstacles = list(obstacles)
         self._obs_center = np.array([o.center for o in self.obstacles]).reshape(-1, 3)
-        self._obs_half = np.array([o.half for o in self.obstacles]).reshape(-1, 3)
+        self._obs_half = np.array([o.aabb_half() for o in self.obstacles]).reshape(-1, 3)
         self._obs_objects = [
-            fcl.CollisionObject(fcl.Box(*(2.0 * np.asarray(o.half))), fcl.Transform(np.eye(3), np.asarray(o.center)))
+            fcl.CollisionObject(fcl.Box(*(2.0 * np.asarray(o.half))), fcl.Transform(o.rotation, np.asarray(o.center)))
             for o in self.obstacles
         ]
         self._obs_group = np.array([o.group for o in self.obstacles])
 
-    def set_cell_contents(self, table_cubes: dict[str, list] | None = None, assembly_cubes: list | None = None) -> None:
-        """Table, fixture, the cubes of each piece on the table ({id: centres}) and of the assembly (centres)."""
+    def set_cell_contents(self, table_cubes: dict | None = None, assembly_cubes: list | None = None) -> None:
+        """Table, fixture, the cubes of each piece on the table ({id: CubeSet, or centres if axis-aligned})
+        and of the assembly (centres)."""
         s = self.layout.cube_size
         obstacles = layout_obstacles(self.layout)
-        for piece_id, centers in (table_cubes or {}).items():
-            obstacles += cube_obstacles(centers, s, f"piece:{piece_id}")
+        for piece_id, cubes in (table_cubes or {}).items():
+            if isinstance(cubes, CubeSet):
+                obstacles += cube_obstacles(cubes.centers, s, f"piece:{piece_id}", rotation=cubes.rotation)
+            else:
+                obstacles += cube_obstacles(cubes, s, f"piece:{piece_id}")
         obstacles += cube_obstacles(assembly_cubes or [], s, "assembly")
         self.set_obstacles(obstacles)
 
