@@ -352,12 +352,11 @@ class PickPlacePlanner:
             return PickPlacePlan(False, why, planning_time=time.perf_counter() - started)
         table0 = {f"other{i}": piece_cubes(piece_pose_on_table(p, self.layout), p.letter)
                   for i, p in enumerate(task.other_pieces)}
-        area = self.layout.regrasp
         for sequence in sequences:
             if len(sequence) > 1:
                 decisions.append(GuardDecision(GuardAction.REGRASP,
                                                f"target class {sequence[-1]} needs {len(sequence) - 1} regrasp(s)"))
-            result = self._plan_sequence(task, sequence, final_grasps, table0, area, decisions)
+            result = self._plan_sequence(task, sequence, final_grasps, table0, decisions)
             if result is not None:
                 segments, transfers = result
                 return PickPlacePlan(True, "", transfers, segments, len(sequence) - 1, decisions,
@@ -366,7 +365,9 @@ class PickPlacePlanner:
         return PickPlacePlan(False, f"no executable plan ({last})", decisions=decisions,
                              planning_time=time.perf_counter() - started)
 
-    def _plan_sequence(self, task, sequence, final_grasps, table0, area, decisions):
+    def _plan_sequence(self, task, sequence, final_grasps, table0, decisions):
+        """Execute one class sequence: greedy tilted places on the regrasp area (the first executable one per
+        step, no backtracking), then the insertion; None when a step cannot be executed."""
         letter = task.piece.letter
         piece = task.piece
         q = np.asarray(task.start_q, float)
