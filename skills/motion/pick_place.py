@@ -235,7 +235,8 @@ class PickPlacePlanner:
 
     def _reach(self, q_from: np.ndarray, pose: np.ndarray, half: float, ignore_descent=(),
                decisions: list | None = None, label: str = "") -> tuple | None:
-        """Joint move to above `pose`, then the straight descent: (q_above, transit waypoints, descent joints)."""
+        """Joint move to above `pose`, then the straight descent: (q_above, transit waypoints, descent
+        trajectory)."""
         above = _lifted(pose)
         solutions = self.kin.ik(above, reference_q=q_from)
         solutions.sort(key=lambda s: float(np.sum(np.abs(s.q - q_from))))
@@ -249,7 +250,9 @@ class PickPlacePlanner:
             if contacts:  # coarse first: the bottom of the descent is where contacts are most likely
                 failures[sol.sol_space] = [f"descent: collision: {contacts[0].part} with {contacts[0].other}"]
                 continue
-            why = self._segment_clear(line.joints, half, ignore_descent)
+            # What is checked is what is executed: the time-scaled spline through the line's waypoints.
+            descent = time_parameterize(line.joints, self.kin.limits, LINE_SPEED_SCALE)
+            why = self._segment_clear(descent.positions, half, ignore_descent)
             if why:
                 failures[sol.sol_space] = [f"descent: {why}"]
                 continue
@@ -264,7 +267,7 @@ class PickPlacePlanner:
                                                    f"{failures[first][0]}; solution space {sol.sol_space} is clear"))
                 if why:
                     decisions.append(GuardDecision(GuardAction.INTERMEDIATE_WAYPOINT, f"{label}: {why}"))
-            return sol.q, transit, line.joints
+            return sol.q, transit, descent
         if decisions is not None:
             detail = "; ".join(f"sol {b}: {r[0]}" for b, r in failures.items()) or "no IK solution"
             decisions.append(GuardDecision(GuardAction.REGRASP, f"{label}: every branch fails ({detail})"))
@@ -285,8 +288,8 @@ class PickPlacePlanner:
         q_above_pick, transit_a, descent_a = reached
         rest = {k: v for k, v in table.items() if k != piece_id}
         self._set_scene(task, rest, held)
-        lift = descent_a[::-1]
-        why = self._segment_clear(lift, half_closed)
+        lift = _reversed(descent_a)
+        why = self._segment_clear(lift.positions, half_closed)
         if why:
             decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} lift: {why}"))
             return None
@@ -296,29 +299,13 @@ class PickPlacePlanner:
         q_above_place, transit_b, descent_b = reached
         released = place @ np.linalg.inv(tcp_in_piece)
         self._set_scene(task, dict(rest, placed=piece_cubes(released, letter)), None)
-        retreat = descent_b[::-1]
-        why = self._segment_clear(retreat, half_open)
+        retreat = _reversed(descent_b)
+        why = self._segment_clear(retreat.positions, half_open)
         if why:
             decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} retreat: {why}"))
             return None
         lim = self.kin.limits
-        placed_table = dict(rest, placed=piece_cubes(released, letter))
-        # The executed trajectories are checked again (the spline through the line waypoints, each leg of a
-        # split joint move) in the scene each one runs in: what is checked is what is executed.
-        lines = {}
-        for name, joints, scene_table, scene_held, half in (
-            ("descend to pick", descent_a, table, None, half_open),
-            ("lift", lift, rest, held, half_closed),
-            ("descend to place", descent_b, rest, held, half_closed),
-            ("retreat", retreat, placed_table, None, half_open),
-        ):
-            traj = time_parameterize(joints, lim, LINE_SPEED_SCALE)
-            self._set_scene(task, scene_table, scene_held)
-            why = self._segment_clear(traj.positions, half)
-            if why:
-                decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} {name} (executed spline): {why}"))
-                return None
-            lines[name] = traj
+        lines = {"descend to pick": descent_a, "lift": lift, "descend to place": descent_b, "retreat": retreat}
 
         def legs(waypoints: np.ndarray, text: str, half: float, holding: bool) -> list[MotionSegment]:
             return [MotionSegment(f"{label}: {text}" + (f" ({k + 1}/{len(waypoints) - 1})" if len(waypoints) > 2 else ""),
@@ -333,7 +320,7 @@ class PickPlacePlanner:
             MotionSegment(f"{label}: descend to place", "line", lines["descend to place"], "open", half_closed, True),
             MotionSegment(f"{label}: retreat", "line", lines["retreat"], "", half_open),
         ]
-        return segments, retreat[-1], Transfer(pick, place, width, insertion, tcp_in_piece)
+        return segments, retreat.positions[-1], Transfer(pick, place, width, insertion, tcp_in_piece)
 
     def plan(self, task: PickPlaceTask, max_regrasps: int = 2) -> PickPlacePlan:
         """The guarded plan with the fewest regrasps that the arm can execute, or the reasons there is none."""
@@ -442,6 +429,12 @@ class PickPlacePlanner:
         tool_angle = math.atan2(probe[1, 2], probe[0, 2])
         radial = math.atan2(*self.layout.regrasp.center[::-1])
         return [radial + offset - tool_angle for offset in (math.pi / 2, -math.pi / 2, 0.0, math.pi)]
+
+def _reversed(traj: JointTrajectory) -> JointTrajectory:
+    """The same path run backwards with the same (symmetric) timing: lift after a descent, retreat."""
+    return JointTrajectory(traj.times, traj.positions[::-1].copy(), -traj.velocities[::-1], traj.accelerations[::-1].copy(),
+                           traj.duration, traj.peak_jerk, traj.velocity_ratio, traj.acceleration_ratio)
+
 
 def _by_preference(grasps: tuple[Grasp, ...]) -> list[Grasp]:
     """Narrow grasps low on the piece first: they hold best and leave the most room beside the fingers."""
