@@ -34,7 +34,7 @@ TICK = 0.01  # s per runner tick
 TRAVEL_HEIGHT = 0.16  # m of TCP above the table for every sideways move: the fingertips clear a 75 mm piece
 LINE_SPEED = 0.15  # m/s for the vertical moves
 JOINT_SPEED_FRACTION = 0.5
-FINGER_CLEARANCE = 0.012  # m each side when opening before a grasp
+FINGER_CLEARANCE = 0.010  # m each side when opening before a grasp
 GRIP_FORCE = 15.0  # N, the law's target
 PLACE_CLEARANCE = 0.002  # m above the table when releasing
 POSITION_TOLERANCE = 0.005  # m, placed piece vs target
@@ -71,15 +71,15 @@ def _grid_frame(pose: np.ndarray) -> tuple[float, np.ndarray]:
     return yaw, np.round(local).astype(int)
 
 
-def plan_top_grasp(letter: str, pose: np.ndarray, cube_size: float) -> TopGrasp:
-    """The top-down grasp across one straight run of cubes that clears the fingers and the housing, closest
-    to the centre of mass (least torque in the grip)."""
+def grasp_candidates(letter: str, pose: np.ndarray, cube_size: float) -> list[TopGrasp]:
+    """Top-down grasps across one straight run of cubes that clear the fingers and the housing, best first
+    (closest to the centre of mass: least torque in the grip)."""
     yaw, grid = _grid_frame(pose)
     cells = np.array(piece_by_name(letter).cells) @ grid.T
     occupied = {tuple(c) for c in cells}
     zmin, zmax = cells[:, 2].min(), cells[:, 2].max()
     com = cells.mean(axis=0)
-    best: tuple[float, np.ndarray, int, float] | None = None
+    scored: dict[tuple, tuple[float, TopGrasp]] = {}
     for axis in (0, 1):
         step = np.eye(3, dtype=int)[axis]
         for c in cells:
@@ -93,19 +93,68 @@ def plan_top_grasp(letter: str, pose: np.ndarray, cube_size: float) -> TopGrasp:
             blocked = any(tuple(end + k * np.array([0, 0, 1])) in occupied
                           for end in (lo - step, hi + step) for k in range(0, zmax - c[2] + 1))
             housing_clear = (zmax - zmin + 1) * cube_size < (layer + 0.5) * cube_size + HOUSING_BELOW_TCP - 0.005
-            if blocked or not housing_clear:
+            key = (axis, *lo, *hi)
+            if blocked or not housing_clear or key in scored:
                 continue
             centre = (lo + hi) / 2.0
-            score = float(np.linalg.norm((centre - com)[:2])) - 0.01 * layer
-            if best is None or score < best[0]:
-                best = (score, centre, axis, float((hi - lo)[axis] + 1) * cube_size)
-    if best is None:
+            world = pose[:3, 3] + Rotation.from_euler("z", yaw).as_matrix() @ (centre * cube_size)
+            closing_yaw = yaw + (np.pi / 2 if axis == 1 else 0.0)
+            grasp = TopGrasp(top_down_pose(world, closing_yaw), float((hi - lo)[axis] + 1) * cube_size)
+            scored[key] = (float(np.linalg.norm((centre - com)[:2])) - 0.01 * layer, grasp)
+    return [g for _, g in sorted(scored.values(), key=lambda item: item[0])]
+
+
+def _rectangles_overlap(c1, axes1, half1, c2, axes2, half2) -> bool:
+    """Separating-axis test of two rectangles in the plane (centres, unit axes as rows, half sizes)."""
+    d = np.asarray(c2) - np.asarray(c1)
+    for axis in (*axes1, *axes2):
+        r1 = sum(h * abs(float(a @ axis)) for h, a in zip(half1, axes1, strict=True))
+        r2 = sum(h * abs(float(a @ axis)) for h, a in zip(half2, axes2, strict=True))
+        if abs(float(d @ axis)) > r1 + r2:
+            return False
+    return True
+
+
+def fingers_clear(grasp: TopGrasp, others: list[tuple[np.ndarray, float, np.ndarray, float]],
+                  margin: float = 0.003) -> bool:
+    """Whether the opened fingers, and the housing above them, come down clear of the other pieces' cubes
+    (xy centre, half size, grid axes, top height)."""
+    x = grasp.tcp[:2, 0] / np.linalg.norm(grasp.tcp[:2, 0])
+    y = np.array([-x[1], x[0]])
+    thickness, finger_width, _ = RG2.finger_size
+    parts = [(grasp.tcp[:2, 3] + side * (grasp.width / 2 + FINGER_CLEARANCE + thickness / 2) * x,
+              (thickness / 2 + margin, finger_width / 2 + margin), -np.inf) for side in (-1.0, 1.0)]
+    # The housing only meets cubes that reach up to its underside.
+    parts.append((grasp.tcp[:2, 3], (RG2.body_size[0] / 2 + margin, RG2.body_size[1] / 2 + margin),
+                  grasp.tcp[2, 3] + HOUSING_BELOW_TCP - margin))
+    for centre, half, bottom in parts:
+        for cube_centre, cube_half, cube_axes, top in others:
+            if top > bottom and _rectangles_overlap(centre, (x, y), half, cube_centre, cube_axes,
+                                                    (cube_half, cube_half)):
+                return False
+    return True
+
+
+def plan_top_grasp(letter: str, pose: np.ndarray, cube_size: float,
+                   others: list[tuple[np.ndarray, float, np.ndarray, float]] = ()) -> TopGrasp:
+    """The best grasp whose fingers clear the `others` (cubes of the other pieces); the best one if none does."""
+    candidates = grasp_candidates(letter, pose, cube_size)
+    if not candidates:
         raise RuntimeError(f"no top-down grasp for piece {letter} in this pose")
-    _, centre, axis, width = best
-    local = centre * cube_size
-    world = pose[:3, 3] + Rotation.from_euler("z", yaw).as_matrix() @ local
-    closing_yaw = yaw + (np.pi / 2 if axis == 1 else 0.0)
-    return TopGrasp(top_down_pose(world, closing_yaw), width)
+    return next((g for g in candidates if fingers_clear(g, others)), candidates[0])
+
+
+def other_cubes(gt, letter: str) -> list[tuple[np.ndarray, float, np.ndarray, float]]:
+    """Every cube of every other piece: xy centre, half size, grid axes in the table plane, top height."""
+    out = []
+    for other, pose in gt.piece_poses.items():
+        if other == letter:
+            continue
+        s = gt.domain.pieces[other].cube_size
+        yaw, _ = _grid_frame(pose)
+        axes = (np.array([np.cos(yaw), np.sin(yaw)]), np.array([-np.sin(yaw), np.cos(yaw)]))
+        out += [(c[:2], s / 2, axes, c[2] + s / 2) for c in _cubes(other, pose, s)]
+    return out
 
 
 def joint_move(q0: np.ndarray, q1: np.ndarray, fraction: float = JOINT_SPEED_FRACTION, n: int = 40) -> JointTrajectory:
@@ -186,7 +235,7 @@ class Harness:
         """Grasp a piece and lift it to the travel height; returns (holding, pose of the piece in the TCP frame)."""
         gt = self.sim.ground_truth()
         s = gt.domain.pieces[letter].cube_size
-        grasp = plan_top_grasp(letter, gt.piece_poses[letter], s)
+        grasp = plan_top_grasp(letter, gt.piece_poses[letter], s, other_cubes(gt, letter))
         self.gripper.open(min(grasp.width + 2 * FINGER_CLEARANCE, RG2.stroke_max))
         if not self.move_to(self.at_travel_height(grasp.tcp)):
             return False, np.eye(4)
@@ -356,12 +405,16 @@ def main(argv: list[str] | None = None) -> int:
     success = 0
     pieces_ok = 0
     failures: Counter = Counter()
+    failed_seeds = []
     for seed in tqdm(range(args.runs), desc="pick-place", file=sys.stderr):
         placed, total, why = pick_place_episode(seed)
         pieces_ok += placed
         success += placed == total
         failures += why
-    drops = sum(slip_episode(seed) for seed in tqdm(range(args.slip_runs), desc="slip", file=sys.stderr))
+        if placed != total:
+            failed_seeds.append(seed)
+    slips = [slip_episode(seed) for seed in tqdm(range(args.slip_runs), desc="slip", file=sys.stderr)]
+    drops = sum(slips)
     load = os.getloadavg()[0]
     print(f"{'machine load (1 min average) / CPU cores':45s} {load:5.1f} / {os.cpu_count()}")
     print(f"{'physics speed, sim s per CPU s (median of 3)':45s} {speed:8.1f}")
@@ -372,7 +425,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'pieces placed within 5 mm / 5 deg':45s} {pieces_ok:5d}/{args.runs * 7}")
     for reason, count in failures.most_common():
         print(f"{'  failed piece: ' + reason:45s} {count:5d}")
+    if failed_seeds:
+        print(f"{'  seeds of the failed episodes':45s} {failed_seeds}")
     print(f"{'injected transport slips that dropped the piece':45s} {drops:5d}/{args.slip_runs}")
+    if drops < args.slip_runs:
+        print(f"{'  seeds where the piece was not dropped':45s} {[s for s, ok in enumerate(slips) if not ok]}")
     print(f"physics {speed:.1f}x real time; frame {frame:.1f} ms; pick-place {success}/{args.runs}")
     return 0
 
