@@ -44,6 +44,7 @@ class Remedy(enum.Enum):
     REGRASP = "re_grasp"
     TAKE_OUT = "take_out"
     OTHER_PLACEMENT = "other_placement"
+    WAIT_AND_RETRY = "wait_and_retry"  # an operator stop: wait until motion is allowed again, then go on
     WAIT_FOR_OPERATOR = "wait_for_operator"
     GIVE_UP = "give_up"
 
@@ -86,7 +87,7 @@ def _first_choice(failure: Failure, piece_placed: bool) -> Remedy:
     if category is FailureCategory.PLACEMENT:
         return Remedy.TAKE_OUT if piece_placed else Remedy.REPERCEIVE
     if category is FailureCategory.EXECUTION:
-        return Remedy.WAIT_FOR_OPERATOR if kind == "stop" else Remedy.REPERCEIVE
+        return Remedy.WAIT_AND_RETRY if kind == "stop" else Remedy.REPERCEIVE
     # No legal placement at all: a fresh look may change the picture; repeated, only the operator can help.
     return Remedy.REPERCEIVE
 

@@ -81,3 +81,15 @@ class OperatorStopped(Condition):
     def check(self) -> bool:
         """Whether the last operator command was stop."""
         return bool(self.read("operator").stopped)
+
+
+@register_node
+class PiecesPlaced(Condition):
+    """SUCCESS when at least `at_least` pieces are in the assembly (partial builds, tests, demos)."""
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (Param("at_least", int, 7, doc="pieces that must be placed"),)
+    PORTS: ClassVar[tuple[Port, ...]] = (ASSEMBLY_IN,)
+
+    def check(self) -> bool:
+        """Whether enough pieces are placed."""
+        return len(self.read("assembly").placed) >= self.params["at_least"]

@@ -33,11 +33,15 @@ class _Look(StatefulAction):
     def _look_target(self) -> tuple[float, float]:
         raise NotImplementedError
 
-    def on_start(self) -> Status:
+    def _go_to(self, target: tuple[float, float]) -> None:
         cell = cell_of(self)
-        tcp = view_tcp(cell, self._look_target(), cell.motion.view_height)
-        self.runner = StepRunner(cell, [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)],
-                                 self.clock.now())
+        tcp = view_tcp(cell, target, cell.motion.view_height)
+        steps = [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)]
+        self.runner = StepRunner(cell, steps, self.clock.now())
+
+    def on_start(self) -> Status:
+        self.views: list = []
+        self._go_to(self._look_target())
         return self.on_running()
 
     def on_running(self) -> Status:
@@ -48,7 +52,16 @@ class _Look(StatefulAction):
             report(self, outcome.code, outcome.message)
             return FAILURE
         self.read("plan").trajectory_length += self.runner.tcp_travel
-        return self.after_capture(capture_view(cell_of(self)))
+        self.views.append(capture_view(cell_of(self)))
+        following = self.next_target()
+        if following is not None:
+            self._go_to(following)
+            return RUNNING
+        return self.after_capture(self.views)
+
+    def next_target(self) -> tuple[float, float] | None:
+        """Another place to look after the views so far (None: done)."""
+        return None
 
     def on_halted(self) -> None:
         self.runner.halt()
@@ -63,20 +76,41 @@ class Perceive(_Look):
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("min_pieces", int, 1, doc="FAILURE when fewer pieces still to place are seen"),
+        Param("search", bool, True, doc="when pieces are missing, also look around the assembly and the regrasp area"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, PIECES_IO, ASSEMBLY_IN, MAP_IO, PLAN_IO, FAILURES_IO)
 
     def _look_target(self) -> tuple[float, float]:
         return cell_of(self).layout.staging.center
 
-    def after_capture(self, view) -> Status:
-        cell, pieces, assembly = cell_of(self), self.read("pieces"), self.read("assembly")
-        placed = set(assembly.placed_letters)
-        letters = tuple(k for k in PIECE_LETTERS if k not in placed)
+    def _letters(self) -> tuple[str, ...]:
+        placed = set(self.read("assembly").placed_letters)
+        return tuple(k for k in PIECE_LETTERS if k not in placed)
+
+    def next_target(self) -> tuple[float, float] | None:
+        """After the staging view, search the assembly's surroundings and the regrasp area for missing pieces."""
+        if not self.params["search"] or len(self.views) > 2:
+            return None
+        letters = self._letters()
+        try:
+            seen = {o.letter for o in cell_of(self).observer.observe(self.views, letters)}
+        except RuntimeError:
+            return None
+        if not set(letters) - seen:
+            return None
+        layout = cell_of(self).layout
+        if len(self.views) == 1:
+            centre = layout.cell_center((1, 1, 0))
+            return centre[0] - 0.05, centre[1]
+        return layout.regrasp.center
+
+    def after_capture(self, views) -> Status:
+        cell, pieces = cell_of(self), self.read("pieces")
+        letters = self._letters()
         if not letters:
             return SUCCESS
         try:
-            observations = cell.observer.observe([view], letters)
+            observations = cell.observer.observe(views, letters)
         except RuntimeError as exc:
             report(self, "camera_no_data", f"perception failed: {exc}")
             return FAILURE
@@ -111,13 +145,13 @@ class Verify(_Look):
         centre = cell.layout.cell_center((1, 1, 0))
         return centre[0], centre[1]
 
-    def after_capture(self, view) -> Status:
+    def after_capture(self, views) -> Status:
         cell, assembly = cell_of(self), self.read("assembly")
         if not assembly.placed:
             return SUCCESS
         last = assembly.placed[-1]
         try:
-            observations = cell.observer.observe([view], (last.letter,))
+            observations = cell.observer.observe(views, (last.letter,))
         except RuntimeError as exc:
             report(self, "camera_no_data", f"verification failed: {exc}", last.letter)
             return FAILURE

@@ -42,6 +42,7 @@ class Recover(StatefulAction):
         Param("per_piece", int, 4, doc="failures of one piece before asking the operator"),
         Param("per_run", int, 30, doc="failures in a run before giving up"),
         Param("operator", bool, False, doc="an operator can answer (otherwise waiting means giving up)"),
+        Param("stop_wait", float, 2.0, unit="s", doc="wait after an operator stop before trying again"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, FAILURES_IO, PLAN_IO, PIECES_IO, ASSEMBLY_IN, OPERATOR_IO)
 
@@ -68,7 +69,8 @@ class Recover(StatefulAction):
         if self.remedy in (Remedy.TAKE_OUT, Remedy.WAIT_FOR_OPERATOR):
             self.read("operator").waiting_for = "retry"
         self.runner = None
-        if cell.gripper.object_detected():
+        self.resume_at = self.clock.now() + (self.params["stop_wait"] if self.remedy is Remedy.WAIT_AND_RETRY else 0.0)
+        if cell.gripper.object_detected() and self.remedy is not Remedy.WAIT_AND_RETRY:
             self.runner = StepRunner(cell, self._set_down_steps(cell), self.clock.now())
         return self.on_running()
 
@@ -102,9 +104,18 @@ class Recover(StatefulAction):
             plan.trajectory_length += self.runner.tcp_travel
             self.runner = None
             if isinstance(outcome, StepFailure):
+                if outcome.code == "operator_stop" and self.clock.now() - self.resume_at < 30.0:
+                    # Still stopped: wait a little longer and set the piece down then.
+                    self.resume_at = self.clock.now() + self.params["stop_wait"]
+                    return RUNNING
                 return FAILURE
             if plan.grasp is not None and plan.grasp.letter in self.read("pieces").estimates:
                 self.read("pieces").set_location(plan.grasp.letter, PieceLocation.UNKNOWN)
+        if self.clock.now() < self.resume_at - 1e-9:
+            return RUNNING
+        if self.remedy is Remedy.WAIT_AND_RETRY and cell.gripper.object_detected() and self.runner is None:
+            self.runner = StepRunner(cell, self._set_down_steps(cell), self.clock.now())
+            return RUNNING
         operator = self.read("operator")
         if operator.waiting_for:
             for command in cell.commands.poll(self.clock.now()):

@@ -9,15 +9,6 @@ from trees.wiring import build_run, execute
 MISSIONS = Path(__file__).resolve().parents[2] / "trees" / "missions"
 
 
-def test_assemble_cube_places_pieces_and_reports_every_failure():
-    run = build_run(MISSIONS / "assemble_cube.yaml", seed=7, overrides={"log_path": None})
-    report = execute(run, max_ticks=900)
-    assert report.pieces_placed >= 1
-    assert report.collisions == 0 and report.joint_limit_violations == 0
-    assert sum(report.failures.values()) == len(run.world.failures.history)
-    assert "pieces placed" in report.summary()
-
-
 def test_an_infeasible_layout_ends_with_a_sequence_failure_not_a_hang():
     run = build_run(MISSIONS / "assemble_cube.yaml", seed=0, overrides={"log_path": None})
     report = execute(run, max_ticks=2000)

@@ -32,7 +32,7 @@ def test_first_remedies_follow_the_category():
     assert choose_remedy(f("lost_in_transport"), []) is Remedy.REPERCEIVE
     assert choose_remedy(f("no_ik"), []) is Remedy.OTHER_PLACEMENT
     assert choose_remedy(f("misplaced"), [], piece_placed=True) is Remedy.TAKE_OUT
-    assert choose_remedy(f("operator_stop"), []) is Remedy.WAIT_FOR_OPERATOR
+    assert choose_remedy(f("operator_stop"), []) is Remedy.WAIT_AND_RETRY
 
 
 def test_repeated_failures_escalate_to_the_operator_then_give_up():

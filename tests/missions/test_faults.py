@@ -1,0 +1,46 @@
+"""One fault-injection test per fault kind (drivers.faults): the fault fires during the first placement of
+the place_one test mission, and the recovery path and the outcome are what the skills are built to do.
+
+Some faults are absorbed without a recorded failure: perception faults on the first capture are cleared by
+the search view and the per-cycle re-perception, ik_error acts on move_line (the skills move in joint
+space), and a knocked piece is simply seen at its new place on the next look.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from trees.wiring import build_run, execute
+
+MISSION = Path(__file__).with_name("place_one.yaml")
+
+# fault kind -> (plan entry without 'fault', expected failure kinds, expected remedies in order)
+CASES: dict[str, tuple[dict, dict[str, int], list[str]]] = {
+    "grasp_slip": ({"when": {"event": "transport", "count": 1, "delay": 0.3}}, {"grasp/slip": 1}, ["re_perceive"]),
+    "failed_grasp": ({"when": {"event": "grip", "count": 1}}, {"grasp/miss": 1}, ["re_grasp"]),
+    "camera_blackout": ({"when": {"event": "capture", "count": 1}}, {"perception/missed": 1}, ["re_perceive"]),
+    "missed_detection": ({"when": {"event": "capture", "count": 1}}, {}, []),
+    "swapped_detection": ({"when": {"event": "capture", "count": 1}}, {}, []),
+    "pose_noise": ({"when": {"event": "capture", "count": 1}}, {}, []),
+    "ik_error": ({"when": {"event": "move_joint", "count": 2}}, {}, []),
+    "driver_error": ({"when": {"event": "move_joint", "count": 3}}, {"execution/driver_error": 1}, ["re_perceive"]),
+    "arm_timeout": ({"when": {"event": "move_joint", "count": 3}, "params": {"duration": 3.0}},
+                    {"grasp/miss": 1}, ["re_grasp"]),
+    "knocked_piece": ({"when": 1.0}, {}, []),
+    "operator_stop": ({"when": {"event": "move_joint", "count": 3}, "params": {"duration": 4.0}},
+                      {"execution/stop": 2}, ["wait_and_retry", "wait_and_retry"]),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(CASES))
+def test_fault_is_recovered_and_the_piece_placed(kind):
+    entry, failures, remedies = CASES[kind]
+    run = build_run(MISSION, overrides={"faults": [{**entry, "fault": kind}]})
+    report = execute(run)
+    assert report.faults == [kind]
+    assert report.failure_kinds == failures
+    assert [r[2] for r in report.remedies] == remedies
+    assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
+    assert report.collisions == 0 and report.joint_limit_violations == 0
