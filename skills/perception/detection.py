@@ -26,6 +26,8 @@ from skills.perception.table_plane import Plane, fit_table_plane, split_table
 from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT
 
+_DEPTH_MATCH = 0.005  # a model point and an observed depth this close (m, along the ray) agree
+
 
 @dataclass(frozen=True)
 class Detection:
@@ -56,7 +58,7 @@ class DetectionSettings:
     max_fit_points: int = 300
     hypotheses_to_fit: int = 6
     min_inlier_fraction: float = 0.8
-    min_coverage: float = 0.5
+    min_coverage: float = 0.75
     registration: RegistrationSettings = field(default_factory=RegistrationSettings)
 
 
@@ -88,20 +90,32 @@ def fuse_views(views: Sequence[DepthView], stride: int) -> tuple[np.ndarray, np.
     return points, colors, np.array([c[2] for c in clouds])
 
 
-def _coverage(model: PieceModel, pose: np.ndarray, observed: cKDTree, cameras: np.ndarray, radius: float) -> float:
-    surface = apply(pose, model.surface[::4])
-    normals = model.normals[::4] @ pose[:3, :3].T
-    facing = np.zeros(len(surface), dtype=bool)
-    for camera in cameras:
-        facing |= np.einsum("ij,ij->i", normals, camera - surface) > 0.2 * np.linalg.norm(camera - surface, axis=1)
-    if not facing.any():
-        return 0.0
-    distance, _ = observed.query(surface[facing], distance_upper_bound=radius)
-    return float(np.mean(distance < radius))
+def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView]) -> float:
+    # Render-and-compare: of the model points some camera should see (in its image, facing it, nothing
+    # observed in front of them), the fraction where the camera saw a surface at that depth rather than
+    # through it. A wrong hypothesis puts cubes where a camera sees the table behind.
+    surface = apply(pose, model.surface[::3])
+    normals = model.normals[::3] @ pose[:3, :3].T
+    matched = violated = 0
+    for view in views:
+        local = apply(invert(view.camera_to_base), surface)
+        facing = np.einsum("ij,ij->i", normals, view.camera_to_base[:3, 3] - surface) > 0
+        k = view.intrinsics
+        z = local[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.round(k.fx * local[:, 0] / z + k.cx).astype(int, copy=False)
+            v = np.round(k.fy * local[:, 1] / z + k.cy).astype(int, copy=False)
+        inside = facing & (z > 0) & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+        observed = view.depth[v[inside], u[inside]]
+        expected = z[inside]
+        seen = observed > 0
+        matched += int(np.count_nonzero(seen & (np.abs(observed - expected) < _DEPTH_MATCH)))
+        violated += int(np.count_nonzero(seen & (observed > expected + _DEPTH_MATCH)))
+    return matched / max(1, matched + violated)
 
 
 def _fit_segment(
-    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
+    segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[_Candidate]:
     grid = observe_grid(segment.points, plane, settings.cube_size, table)
@@ -111,12 +125,11 @@ def _fit_segment(
     points = segment.points
     if len(points) > settings.max_fit_points:
         points = points[rng.choice(len(points), settings.max_fit_points, replace=False)]
-    observed = cKDTree(segment.points)
     candidates = []
     for hypothesis in hypotheses[: settings.hypotheses_to_fit]:
         model = models[hypothesis.letter]
         fit = register_to_model(points, model, hypothesis.pose, settings.registration)
-        coverage = _coverage(model, fit.pose, observed, cameras, settings.registration.inlier_distance)
+        coverage = _coverage(model, fit.pose, views)
         candidates.append(_Candidate(hypothesis, fit, coverage))
     candidates.sort(key=lambda c: -c.score)
     return candidates
@@ -142,7 +155,7 @@ def detect_pieces(
     models = all_piece_models(settings.cube_size)
     if letters is not None:
         models = {k: v for k, v in models.items() if k in set(letters)}
-    points, colors, cameras = fuse_views(views, settings.stride)
+    points, colors, _ = fuse_views(views, settings.stride)
     in_area = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
     points = points[in_area]
     colors = None if colors is None else colors[in_area]
@@ -156,30 +169,70 @@ def detect_pieces(
     per_segment: list[tuple[Segment, list[_Candidate]]] = []
     unexplained: list[Segment] = []
     for segment in segments:
-        candidates = _fit_segment(segment, plane, table, cameras, models, settings, rng)
+        candidates = _fit_segment(segment, plane, table, views, models, settings, rng)
         if candidates and _acceptable(candidates[0], settings):
             per_segment.append((segment, candidates))
             continue
-        split = _split_touching(segment, plane, table, cameras, models, settings, rng)
+        split = _split_touching(segment, plane, table, views, models, settings, rng)
         if split:
             per_segment.extend(split)
         else:
             unexplained.append(segment)
-    detections = _assign_letters(per_segment, settings, unexplained)
+    chosen = _assign_letters(per_segment, settings)
+    # Segments nothing explains, and those that lost their letter to a better fit, may be fragments of one
+    # piece: try them in pairs, then assign again.
+    leftovers = unexplained + [segment for i, (segment, _) in enumerate(per_segment) if i not in chosen]
+    merged = _merge_fragments(leftovers, plane, table, views, models, settings, rng)
+    if merged:
+        per_segment = [entry for i, entry in enumerate(per_segment) if i in chosen] + merged
+        chosen = _assign_letters(per_segment, settings)
+        leftovers.extend(segment for i, (segment, _) in enumerate(per_segment) if i not in chosen)
+    unexplained = leftovers
+    detections = [_detection(chosen[i], per_segment[i][1]) for i in sorted(chosen)]
     return SceneDetections(detections, plane, unexplained)
 
 
+def _merge_fragments(
+    unexplained: list[Segment], plane: Plane, table: TableRaster, views: Sequence[DepthView],
+    models: dict[str, PieceModel], settings: DetectionSettings, rng: np.random.Generator,
+    max_gap: float = 0.025,
+) -> list[tuple[Segment, list[_Candidate]]]:
+    # A piece whose middle no view saw falls apart into fragments; two unexplained fragments within
+    # `max_gap` of each other that one piece explains together are that piece. Edits `unexplained`.
+    merged: list[tuple[Segment, list[_Candidate]]] = []
+    changed = True
+    while changed:
+        changed = False
+        for i in range(len(unexplained)):
+            tree = cKDTree(unexplained[i].points)
+            for j in range(i + 1, len(unexplained)):
+                if tree.query(unexplained[j].points, distance_upper_bound=max_gap)[0].min() > max_gap:
+                    continue
+                a, b = unexplained[i], unexplained[j]
+                colors = None if a.colors is None or b.colors is None else np.concatenate([a.colors, b.colors])
+                union = Segment(np.concatenate([a.points, b.points]), colors)
+                candidates = _fit_segment(union, plane, table, views, models, settings, rng)
+                if candidates and _acceptable(candidates[0], settings):
+                    merged.append((union, candidates))
+                    del unexplained[j], unexplained[i]
+                    changed = True
+                    break
+            if changed:
+                break
+    return merged
+
+
 def _split_touching(
-    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
+    segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[tuple[Segment, list[_Candidate]]]:
-    return _split_by_color(segment, plane, table, cameras, models, settings, rng) or _split_by_shape(
-        segment, plane, table, cameras, models, settings, rng
+    return _split_by_color(segment, plane, table, views, models, settings, rng) or _split_by_shape(
+        segment, plane, table, views, models, settings, rng
     )
 
 
 def _split_by_color(
-    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
+    segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[tuple[Segment, list[_Candidate]]]:
     # Touching pieces form one voxel component; their colours usually differ, so try 2 then 3 colour parts.
@@ -191,7 +244,7 @@ def _split_by_color(
         for part in pieces:
             if len(part.points) < settings.min_segment_points:
                 break
-            candidates = _fit_segment(part, plane, table, cameras, models, settings, rng)
+            candidates = _fit_segment(part, plane, table, views, models, settings, rng)
             if not candidates or not _acceptable(candidates[0], settings):
                 break
             fitted.append((part, candidates))
@@ -201,7 +254,7 @@ def _split_by_color(
 
 
 def _split_by_shape(
-    segment: Segment, plane: Plane, table: TableRaster, cameras: np.ndarray, models: dict[str, PieceModel],
+    segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[tuple[Segment, list[_Candidate]]]:
     # Same-coloured touching pieces: explain the merged footprint by an exact cover of pieces side by side,
@@ -232,7 +285,7 @@ def _split_by_shape(
             for k, (hypothesis, fit) in enumerate(fits):
                 mine = owner == k
                 part = Segment(segment.points[mine], None if segment.colors is None else segment.colors[mine])
-                coverage = _coverage(models[hypothesis.letter], fit.pose, cKDTree(part.points), cameras, margin)
+                coverage = _coverage(models[hypothesis.letter], fit.pose, views)
                 candidate = _Candidate(hypothesis, _refit_quality(part.points, models[hypothesis.letter], fit), coverage)
                 if not _acceptable(candidate, settings):
                     break
@@ -250,10 +303,10 @@ def _refit_quality(points: np.ndarray, model: PieceModel, fit: ModelFit) -> Mode
 
 
 def _assign_letters(
-    per_segment: list[tuple[Segment, list[_Candidate]]], settings: DetectionSettings, unexplained: list[Segment]
-) -> list[Detection]:
+    per_segment: list[tuple[Segment, list[_Candidate]]], settings: DetectionSettings
+) -> dict[int, _Candidate]:
     # Greedy by score: each letter to at most one segment; a segment that loses its best letter takes its
-    # best acceptable hypothesis of a letter still free.
+    # best acceptable hypothesis of a letter still free. Returns the chosen candidate per segment index.
     options = sorted(
         ((c.score, i, c) for i, (_, cands) in enumerate(per_segment) for c in cands if _acceptable(c, settings)),
         key=lambda item: -item[0],
@@ -265,18 +318,15 @@ def _assign_letters(
             continue
         chosen[index] = candidate
         taken_letters.add(candidate.hypothesis.letter)
-    detections = []
-    for index, (segment, candidates) in enumerate(per_segment):
-        if index not in chosen:
-            unexplained.append(segment)
-            continue
-        best = chosen[index]
-        close = sum(
-            1 for c in candidates
-            if c is not best and c.hypothesis.letter != best.hypothesis.letter and c.score > best.score - 0.05
-        )
-        detections.append(Detection(
-            best.hypothesis.letter, best.fit.pose, best.fit.covariance, best.fit.rms, best.fit.inlier_fraction,
-            best.coverage, best.fit.num_points, close,
-        ))
-    return detections
+    return chosen
+
+
+def _detection(best: _Candidate, candidates: list[_Candidate]) -> Detection:
+    close = sum(
+        1 for c in candidates
+        if c is not best and c.hypothesis.letter != best.hypothesis.letter and c.score > best.score - 0.05
+    )
+    return Detection(
+        best.hypothesis.letter, best.fit.pose, best.fit.covariance, best.fit.rms, best.fit.inlier_fraction,
+        best.coverage, best.fit.num_points, close,
+    )

@@ -16,6 +16,8 @@ from skills.perception.rigid import make_transform
 
 TARGET_PITCH = float(np.arctan2(115.0, 615.0))
 REACHABLE_AZIMUTHS = (140.0, 200.0, 260.0, 320.0)
+# The staging area (0.22 m deep) is as deep as the unoccluded part of one top view at 0.55 m: use two.
+STAGING_TOP_OFFSETS = ((0.0, -0.05), (0.0, 0.05))
 
 
 def look_at(eye, target, right_hint=(1.0, 0.0, 0.0), pitch: float = TARGET_PITCH) -> np.ndarray:
@@ -33,12 +35,16 @@ def look_at(eye, target, right_hint=(1.0, 0.0, 0.0), pitch: float = TARGET_PITCH
 
 def inspection_poses(
     target, count: int = 4, distance: float = 0.55, tilt_deg: float = 30.0,
-    azimuths: Sequence[float] = REACHABLE_AZIMUTHS,
+    azimuths: Sequence[float] = REACHABLE_AZIMUTHS, top_offsets: Sequence[tuple[float, float]] = ((0.0, 0.0),),
 ) -> list[np.ndarray]:
-    """A top view of `target` plus `count - 1` views tilted by `tilt_deg` from the given azimuths (deg)."""
+    """Top views of `target` (one per x, y offset in `top_offsets`, m: an area deeper than the unoccluded part
+    of one image needs two) and then views tilted by `tilt_deg` from the given azimuths (deg), `count` in all."""
     target = np.asarray(target, float)
-    poses = [look_at(target + [0.0, 0.0, distance], target)]
-    for k in range(count - 1):
+    poses = []
+    for dx, dy in top_offsets[:count]:
+        spot = target + [dx, dy, 0.0]
+        poses.append(look_at(spot + [0.0, 0.0, distance], spot))
+    for k in range(count - len(poses)):
         a = np.radians(azimuths[k % len(azimuths)])
         d = distance * np.sin(np.radians(tilt_deg))
         eye = target + [d * np.cos(a), d * np.sin(a), distance * np.cos(np.radians(tilt_deg))]

@@ -37,9 +37,9 @@ HOME = np.deg2rad([0.0, 0.0, 90.0, 0.0, 90.0, 0.0])
 
 
 def orbit_poses(centre, count: int, distance: float = 0.55, tilt_deg: float = 30.0,
-                azimuths=REACHABLE_AZIMUTHS):
+                azimuths=REACHABLE_AZIMUTHS, top_offsets=((0.0, 0.0),)):
     """The perceive skill's inspection views (skills.perception.viewpoints) around `centre`."""
-    return inspection_poses(centre, count, distance, tilt_deg, azimuths)
+    return inspection_poses(centre, count, distance, tilt_deg, azimuths, top_offsets)
 
 
 @dataclass
