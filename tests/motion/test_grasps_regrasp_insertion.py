@@ -172,3 +172,20 @@ def test_cached_graspable_agrees_with_the_full_check_on_random_assemblies():
                 free = [c for c in placed if c not in p.cells]
                 full = bool(insertion_grasps(letter, p.orientation, p.anchor, free))
                 assert graspable(p, free) == full
+
+
+def test_batched_mask_predicate_matches_graspable():
+    from skills.motion.mask_predicate import robot_grasp_predicate
+    from world_model.puzzle.action_space import INSIDE_ACTIONS, N_ACTIONS, action_placement, cells_mask
+
+    layer0 = [(x, y, 0) for x in range(3) for y in range(3)]
+    masks = np.array([0, cells_mask(layer0), cells_mask(layer0[:4])], dtype=np.int64)
+    out = robot_grasp_predicate(masks)
+    assert out.shape == (3, N_ACTIONS) and out.dtype == bool
+    assert not out[:, ~np.isin(np.arange(N_ACTIONS), INSIDE_ACTIONS)].any()
+    for row, occupied in zip(out, (set(), set(layer0), set(layer0[:4])), strict=True):
+        for action in INSIDE_ACTIONS[::23]:
+            p = action_placement(int(action))
+            expected = not (set(p.cells) & occupied) and graspable(p, sorted(occupied))
+            assert row[action] == expected
+    assert out[0].sum() > out[1].sum() > 0  # a full bottom layer leaves only upper placements
