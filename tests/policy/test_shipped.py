@@ -1,0 +1,19 @@
+"""The shipped checkpoints load by default and play as documented in learned_policy/README.md."""
+
+from learned_policy.checkpoint import shipped_checkpoint
+from learned_policy.evaluation import evaluate
+from learned_policy.policy import PlacementPolicy
+
+
+def test_shipped_agent_checkpoint_builds_the_cube_from_empty():
+    policy = PlacementPolicy.load(order="agent")
+    assert shipped_checkpoint("agent").stat().st_size < 5_000_000 and policy.order == "agent"
+    assert evaluate(policy.decide, "agent", 3, 3, seed=1).successes == 3
+    assert evaluate(policy.decide, "agent", 1, 200, seed=1).success_rate >= 0.95
+
+
+def test_shipped_random_checkpoint_is_near_the_optimum():
+    policy = PlacementPolicy.load(order="random")
+    assert policy.order == "random"
+    result = evaluate(policy.decide, "random", 3, 400, seed=500)
+    assert result.wilson[1] >= 0.60 and result.success_rate >= 0.55
