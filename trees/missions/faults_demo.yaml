@@ -1,0 +1,35 @@
+# One fault of each kind (drivers.faults) injected into one assembly; the tree recovers from each. Faults
+# fire on driver events (the n-th grip, capture, arm command...) or at a clock time.
+mission: faults_demo
+description: The cube assembly with eleven injected faults, one of each kind.
+rate_hz: 20
+clock: sim
+timeout_s: 1200
+include: lib/assembly.yaml
+
+driver:
+  backend: sim
+  seed: 7
+  perception: ground_truth
+world:
+  figure: cube
+policy:
+  chooser: dqn
+log:
+  path: logs/runs/faults_demo_seed{seed}.mcap
+  camera_hz: 0.0
+faults:
+  - {when: {event: capture, count: 1}, fault: camera_blackout}
+  - {when: {event: grip, count: 1}, fault: failed_grasp}
+  - {when: {event: transport, count: 2, delay: 0.3}, fault: grasp_slip}
+  - {when: {event: capture, count: 6}, fault: missed_detection}
+  - {when: {event: capture, count: 8}, fault: swapped_detection}
+  - {when: {event: capture, count: 10}, fault: pose_noise}
+  - {when: {event: move_joint, count: 20}, fault: ik_error}
+  - {when: {event: move_joint, count: 26}, fault: driver_error}
+  - {when: {event: move_joint, count: 34}, fault: arm_timeout, params: {duration: 3.0}}
+  - {when: 60.0, fault: knocked_piece}
+  - {when: {event: move_joint, count: 44}, fault: operator_stop, params: {duration: 4.0}}
+
+tree:
+  Assemble: {name: assemble, autoremap: true}

@@ -1,0 +1,41 @@
+# The assembly tree every assembly mission shares (included, not run on its own). Each cycle looks at the
+# table, chooses a placement (the shipped DQN on the cube; the exact constrained planner when the DQN has no
+# graspable choice or the figure is not the cube), plans the top-down transfer, checks it against the
+# singularity guard, places and verifies the piece; a failed cycle goes to Recover, which gives up when its
+# budget is spent.
+description: Shared assembly subtrees.
+subtrees:
+  PlaceOne:
+    Sequence:
+      children:
+        - Perceive: {name: look}
+        - Fallback:
+            name: choose
+            children:
+              - ChoosePlacement: {name: dqn}
+              - ExactPlacement: {name: exact}
+        - PlanGrasp: {name: plan_grasp}
+        - RegraspIfSingular: {name: guard}
+        - Place: {name: place}
+        - Verify: {name: verify}
+  Assemble:
+    Sequence:
+      children:
+        - WaitForCommand: {name: start, command: start}
+        - CalibrateHandEye: {name: extrinsics}
+        - Fallback:
+            name: build
+            children:
+              - Repeat:
+                  num_cycles: -1
+                  child:
+                    Sequence:
+                      name: cycle
+                      children:
+                        - Inverter: {child: AssemblyComplete}
+                        - Fallback:
+                            name: attempt
+                            children:
+                              - PlaceOne: {name: place_one, autoremap: true}
+                              - Recover: {name: recover}
+              - AssemblyComplete: {name: done}
