@@ -243,6 +243,7 @@ class Run:
     safety: SafetyCounters = field(default_factory=SafetyCounters)
     _logged_failures: int = 0
     _logged_faults: int = 0
+    _logged_choices: int = 0
     fault_injector: Any = None
 
     def before_tick(self, dt: float) -> None:
@@ -270,6 +271,10 @@ class Run:
             for fault in faults[self._logged_faults:]:
                 self.logger.on_fault(fault)
             self._logged_faults = len(faults)
+            choices = self.world.plan.choices
+            for choice in choices[self._logged_choices:]:
+                self.logger.log_placement(robot.time, _decision(choice))
+            self._logged_choices = len(choices)
 
     def _check_contacts(self) -> None:
         # Evaluation-only monitor: the true contacts of the simulator, never seen by skills.
@@ -291,6 +296,18 @@ class Run:
         self.safety.collisions += len(new)
         self.safety.collision_pairs |= new
         self.safety._touching = touching
+
+
+def _decision(choice: Any) -> Any:
+    """The log record of a placement choice."""
+    from logs.records import PlacementDecision
+    from world_model.puzzle.pieces import piece_by_name
+    from world_model.puzzle.rotations import normalize, orientations
+
+    shape = normalize(choice.cells)
+    orientation = orientations(piece_by_name(choice.letter).cells).index(shape)
+    anchor = tuple(int(min(c[k] for c in choice.cells)) for k in range(3))
+    return PlacementDecision(choice.letter, orientation, anchor, choice.chooser, max(choice.action, 0))
 
 
 def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapping[str, Any] | None = None,

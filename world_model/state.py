@@ -165,6 +165,7 @@ class PlanSection:
     trajectory_length: float = 0.0  # m of TCP travel planned and executed in this run
     rejected: set[tuple[str, tuple[Cell, ...]]] = field(default_factory=set)
     regrasps: int = 0
+    choices: list[PlacementChoice] = field(default_factory=list)  # every placement chosen, in order
 
     def clear(self) -> None:
         """Forget the current placement and grasp (a new cycle starts)."""

@@ -41,6 +41,7 @@ class _Chooser(SyncAction):
 
     def _choose(self, plan: PlanSection, letter: str, cells, chooser: str, action: int = -1) -> Status:
         plan.placement = PlacementChoice(letter, tuple(cells), chooser, action)
+        plan.choices.append(plan.placement)
         plan.grasp = None
         return SUCCESS
 
