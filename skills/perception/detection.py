@@ -178,48 +178,50 @@ def detect_pieces(
             per_segment.extend(split)
         else:
             unexplained.append(segment)
-    chosen = _assign_letters(per_segment, settings)
-    # Segments nothing explains, and those that lost their letter to a better fit, may be fragments of one
-    # piece: try them in pairs, then assign again.
-    leftovers = unexplained + [segment for i, (segment, _) in enumerate(per_segment) if i not in chosen]
-    merged = _merge_fragments(leftovers, plane, table, views, models, settings, rng)
+    entries = per_segment + [(segment, []) for segment in unexplained]
+    chosen = _assign_letters(entries, settings)
+    # Segments nothing explains, and those that lost their letter to a better fit, may be fragments of a
+    # piece no view saw whole: try each with its neighbours, then assign again.
+    entries, merged = _merge_fragments(entries, set(chosen), plane, table, views, models, settings, rng)
     if merged:
-        per_segment = [entry for i, entry in enumerate(per_segment) if i in chosen] + merged
-        chosen = _assign_letters(per_segment, settings)
-        leftovers.extend(segment for i, (segment, _) in enumerate(per_segment) if i not in chosen)
-    unexplained = leftovers
-    detections = [_detection(chosen[i], per_segment[i][1]) for i in sorted(chosen)]
+        chosen = _assign_letters(entries, settings)
+    unexplained = [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
+    detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
     return SceneDetections(detections, plane, unexplained)
 
 
 def _merge_fragments(
-    unexplained: list[Segment], plane: Plane, table: TableRaster, views: Sequence[DepthView],
-    models: dict[str, PieceModel], settings: DetectionSettings, rng: np.random.Generator,
-    max_gap: float = 0.025,
-) -> list[tuple[Segment, list[_Candidate]]]:
-    # A piece whose middle no view saw falls apart into fragments; two unexplained fragments within
-    # `max_gap` of each other that one piece explains together are that piece. Edits `unexplained`.
-    merged: list[tuple[Segment, list[_Candidate]]] = []
+    entries: list[tuple[Segment, list[_Candidate]]], chosen: set[int], plane: Plane, table: TableRaster,
+    views: Sequence[DepthView], models: dict[str, PieceModel], settings: DetectionSettings,
+    rng: np.random.Generator, max_gap: float = 0.025,
+) -> tuple[list[tuple[Segment, list[_Candidate]]], bool]:
+    # A segment left without a letter and a neighbour within `max_gap` (with or without a letter) that one
+    # piece explains together are one piece. Returns the new entries and whether anything merged.
+    entries = list(entries)
+    any_merged = False
     changed = True
     while changed:
         changed = False
-        for i in range(len(unexplained)):
-            tree = cKDTree(unexplained[i].points)
-            for j in range(i + 1, len(unexplained)):
-                if tree.query(unexplained[j].points, distance_upper_bound=max_gap)[0].min() > max_gap:
+        for i, (left, _) in enumerate(entries):
+            if i in chosen:
+                continue
+            tree = cKDTree(left.points)
+            for j, (right, _) in enumerate(entries):
+                if j == i or tree.query(right.points, distance_upper_bound=max_gap)[0].min() > max_gap:
                     continue
-                a, b = unexplained[i], unexplained[j]
-                colors = None if a.colors is None or b.colors is None else np.concatenate([a.colors, b.colors])
-                union = Segment(np.concatenate([a.points, b.points]), colors)
+                colors = None if left.colors is None or right.colors is None else np.concatenate(
+                    [left.colors, right.colors])
+                union = Segment(np.concatenate([left.points, right.points]), colors)
                 candidates = _fit_segment(union, plane, table, views, models, settings, rng)
-                if candidates and _acceptable(candidates[0], settings):
-                    merged.append((union, candidates))
-                    del unexplained[j], unexplained[i]
-                    changed = True
-                    break
+                if not candidates or not _acceptable(candidates[0], settings):
+                    continue
+                entries = [e for k, e in enumerate(entries) if k not in (i, j)] + [(union, candidates)]
+                chosen = set(_assign_letters(entries, settings))
+                any_merged = changed = True
+                break
             if changed:
                 break
-    return merged
+    return entries, any_merged
 
 
 def _split_touching(
