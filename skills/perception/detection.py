@@ -79,6 +79,7 @@ class _Candidate:
 
     @property
     def score(self) -> float:
+        """Ranking of hypotheses: agreement both ways (points on the model, model where points are seen)."""
         return self.fit.inlier_fraction + self.coverage - 0.1 * self.fit.rms / 0.002
 
 
