@@ -10,8 +10,9 @@ partial assembly, and its target orientation can rest on the table):
 Naive: one IK solution per pose (the nearest to the current joints), hardware limits only, no guard, no
 collision checks, no regrasp, the first grasp. Guarded: skills.motion.pick_place.
 Every plan is validated independently: software limits (default margins), velocity/acceleration limits,
-the guard on every straight move and where each joint move ends, fcl collisions along every trajectory, and
-the piece's final cells. Planning time is wall clock and process CPU time (the machine is shared).
+the guard on every straight move and where each joint move ends, fcl collisions at every executed sample
+and at fill-ins every 0.25 deg of joint motion (each configuration checked exactly, nothing certified by
+bounds: independent of the planner's coarse-to-fine path check), and the piece's final cells. Planning time is wall clock and process CPU time (the machine is shared).
 
     .venv/bin/python benchmarks/motion.py [--n 500] [--seed 0]
 """
@@ -133,6 +134,19 @@ def make_tasks(n: int, seed: int, kin: M0609Kinematics) -> list[tuple[str, PickP
     return tasks
 
 
+VALIDATION_STEP = math.radians(0.25)
+
+
+def _dense(positions: np.ndarray, step: float = VALIDATION_STEP) -> np.ndarray:
+    """The executed samples with linear fill-ins so that no joint moves more than `step` between rows: the
+    validator checks every row exactly and certifies nothing in between (independent of the planner's check)."""
+    deltas = np.diff(positions, axis=0)
+    pieces = np.maximum(1, np.ceil(np.max(np.abs(deltas), axis=1) / step).astype(int))
+    segment = np.repeat(np.arange(len(deltas)), pieces)
+    fraction = (np.arange(len(segment)) - (np.cumsum(pieces) - pieces)[segment] + 1) / pieces[segment]
+    return np.vstack([positions[:1], positions[segment] + fraction[:, None] * deltas[segment]])
+
+
 def validate(plan: PickPlacePlan, task: PickPlaceTask, scene: CollisionScene) -> Outcome:
     """Independent checks of a plan against the software limits, the guard, collisions and the target."""
     out = Outcome(planned=plan.ok)
@@ -163,7 +177,7 @@ def validate(plan: PickPlacePlan, task: PickPlaceTask, scene: CollisionScene) ->
         table = {} if segment.holding else {"piece": CubeSet(piece_cubes, piece_pose[:3, :3])}
         scene.set_cell_contents(table, assembly)
         scene.set_held(held)
-        if not scene.check_joint_path(traj.positions, segment.finger_half_opening).free:
+        if scene.first_contact(_dense(traj.positions), segment.finger_half_opening) is not None:
             out.collisions += 1
         if segment.gripper_after == "open":
             piece_pose = transfer.place_pose @ np.linalg.inv(transfer.tcp_in_piece)

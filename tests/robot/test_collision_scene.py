@@ -79,7 +79,7 @@ def test_sweep_radii_bound_every_primitive_corner():
     for _ in range(40):
         q = rng.uniform(-3, 3, 6)
         prim, _ = SCENE.part_poses(q, 0.055)
-        radii = SCENE._sweep_radii()
+        radii = SCENE.sweep_radii(KIN.frame_poses_batch(q, SCENE._frames + ("tcp",), 0.055))[0]
         frames = KIN.frame_poses(q, tuple(f"link_{i}" for i in range(1, 7)))
         for p, pose in zip(SCENE.primitives, prim, strict=True):
             if p.link == "base_link":

@@ -18,7 +18,7 @@ import fcl
 import numpy as np
 
 from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
-from world_model.robot.kinematics import URDF_PATH, M0609Kinematics
+from world_model.robot.kinematics import URDF_PATH, M0609Kinematics, urdf_origin
 
 # Largest distance of any moving collision primitive, or of a held piece, from the chain of link origins
 # link_2 ... link_6 -> TCP (the elbow cylinder's corner, 0.099 m, is the largest; tested).
@@ -36,22 +36,6 @@ _SELF_PAIRS: tuple[tuple[str, str], ...] = tuple(
     + [("link_3", b) for b in ("link_6", *_TOOL, "held")]
     + [("link_4", b) for b in (*_TOOL, "held")]
 )
-
-
-def _origin(element: ET.Element | None) -> np.ndarray:
-    pose = np.eye(4)
-    if element is None:
-        return pose
-    xyz = [float(v) for v in element.get("xyz", "0 0 0").split()]
-    roll, pitch, yaw = (float(v) for v in element.get("rpy", "0 0 0").split())
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    pose[:3, :3] = [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
-    pose[:3, 3] = xyz
-    return pose
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,7 +68,7 @@ def robot_primitives(urdf_path: Path = URDF_PATH) -> tuple[Primitive, ...]:
         for collision in link.iter("collision"):
             geometry = collision.find("geometry")
             box, cylinder = geometry.find("box"), geometry.find("cylinder")
-            origin = _origin(collision.find("origin"))
+            origin = urdf_origin(collision.find("origin"))
             if box is not None:
                 size = tuple(float(v) for v in box.get("size").split())
                 found.append(Primitive(link.get("name"), "box", size, origin))
@@ -176,9 +160,7 @@ class CollisionScene:
         self._static_rows = np.array([p.link == "base_link" for p in self.primitives])
         self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._last_env_bound = self._last_self_bound = 0.0
-        self._held_local: np.ndarray = np.zeros((0, 4, 4))
-        self._held_objects: list[fcl.CollisionObject] = []
-        self._held_half = 0.0
+        self.set_held(None)
         self.set_obstacles(layout_obstacles(layout))
 
     # --- scene contents -------------------------------------------------------------------------------
@@ -216,6 +198,8 @@ class CollisionScene:
         self._held_objects = [fcl.CollisionObject(fcl.Box(2 * half, 2 * half, 2 * half), fcl.Transform())
                               for _ in centers]
         self._static_rows = np.array([p.link == "base_link" for p in self.primitives] + [False] * len(centers))
+        self._part_half_local = np.vstack([self._half_local, np.full((len(centers), 3), half)])
+        self._part_names = [p.link for p in self.primitives] + ["held"] * len(centers)
 
     # --- geometry at a configuration ------------------------------------------------------------------
     def part_poses(self, q, finger_half_opening: float) -> tuple[np.ndarray, np.ndarray]:
@@ -297,65 +281,249 @@ class CollisionScene:
         """Whether any robot part or the held piece touches an obstacle or a non-adjacent part at q."""
         return bool(self.inspect(q, finger_half_opening, ignore_groups)[0])
 
-    def _sweep_radii(self) -> np.ndarray:
-        """Per joint, the largest distance from its axis to any moving point beyond it (m), at the last
-        configuration `part_poses` saw."""
-        frames = self._last_frames
-        joints = frames[self._joint_frame_rows]
-        points = frames[self._joint_frame_rows[1:] + [len(frames) - 1], :3, 3]
+    def sweep_radii(self, frames: np.ndarray) -> np.ndarray:
+        """(N, 6): per configuration and joint, a bound on the distance from the joint's origin (hence its
+        axis) to any moving point beyond it (m); `frames` are the (N, F, 4, 4) poses of `self._frames` + TCP."""
+        joints = frames[:, self._joint_frame_rows][:, :, :3, 3]
+        points = frames[:, self._joint_frame_rows[1:] + [frames.shape[1] - 1]][:, :, :3, 3]
         # Every moving primitive (and a held piece of up to 3 cubes) lies within SKELETON_REACH of the chain
-        # of link origins ending at the TCP, and distance to an axis is convex along that chain, so the largest
-        # point distance plus the reach bounds every part. Distance to the joint's origin bounds the distance
-        # to its axis (cheaper, slightly conservative). link_1's own cylinder sits within 0.2 m of J1.
-        distance = np.linalg.norm(points[None, :, :] - joints[:, None, :3, 3], axis=2)
-        distance[self._upper_tri] = 0.0  # points before joint i do not move with it
-        radii = distance.max(axis=1) + SKELETON_REACH
-        radii[0] = max(radii[0], 0.2)
+        # of link origins ending at the TCP, and distance to a point is convex along that chain, so the
+        # largest origin distance plus the reach bounds every part. link_1's own cylinder sits within 0.2 m.
+        distance = np.linalg.norm(points[:, None, :, :] - joints[:, :, None, :], axis=3)
+        distance[:, self._upper_tri] = 0.0  # points before joint i do not move with it
+        radii = distance.max(axis=2) + SKELETON_REACH
+        radii[:, 0] = np.maximum(radii[:, 0], 0.2)
         return radii
 
+    def _evaluate(self, qs: np.ndarray, finger_half_opening: float, ignore_groups: tuple[str, ...],
+                  stop_at_first: bool = True) -> _Samples:
+        """Exact contacts (fcl, on the pairs whose AABBs overlap) and clearance lower bounds at many
+        configurations in one batch; contacts are searched in row order and stop at the first colliding row."""
+        frames = self.kin.frame_poses_batch(qs, self._frames + ("tcp",), finger_half_opening)
+        poses = frames[:, self._frame_of] @ self._origins
+        if len(self._held_local):
+            poses = np.concatenate([poses, frames[:, -1:] @ self._held_local[None]], axis=1)
+        centers = poses[:, :, :3, 3]
+        halves = np.einsum("nrij,rj->nri", np.abs(poses[:, :, :3, :3]), self._part_half_local)
+        # Obstacle pairs: keep those a part's AABB over the whole batch comes within PAIR_MARGIN of; any
+        # other pair is farther than its batch-wide gap at every row, which then bounds the clearance.
+        moving = np.nonzero(~self._static_rows)[0]
+        active = np.nonzero(self._active_obstacles(ignore_groups))[0]
+        env_floor = math.inf
+        pr = po = np.zeros(0, dtype=int)
+        if len(active):
+            lo = (centers[:, moving] - halves[:, moving]).min(axis=0)
+            hi = (centers[:, moving] + halves[:, moving]).max(axis=0)
+            oc, oh = self._obs_center[active], self._obs_half[active]
+            d = np.maximum(np.maximum(lo[:, None] - (oc + oh)[None], (oc - oh)[None] - hi[:, None]), 0.0)
+            wide = np.sqrt(np.sum(d * d, axis=2))
+            near = wide <= PAIR_MARGIN
+            if np.any(~near):
+                env_floor = float(wide[~near].min())
+            kr, ko = np.nonzero(near)
+            pr, po = moving[kr], active[ko]
+        d = np.abs(centers[:, pr] - self._obs_center[po]) - halves[:, pr] - self._obs_half[po]
+        env_gaps = np.sqrt(np.sum(np.maximum(d, 0.0) ** 2, axis=2))
+        pi, pj, self_base = self._self_pair_indices(len(self._held_local))
+        d = np.abs(centers[:, pi] - centers[:, pj]) - halves[:, pi] - halves[:, pj]
+        self_gaps = np.sqrt(np.sum(np.maximum(d, 0.0) ** 2, axis=2))
+        g_env = np.minimum(env_gaps.min(axis=1, initial=env_floor), self_gaps[:, self_base].min(axis=1, initial=math.inf))
+        g_self = self_gaps[:, ~self_base].min(axis=1, initial=math.inf)
+        # Exact checks, row by row in path order, only where AABBs overlap.
+        env_hits, self_hits = env_gaps <= 0.0, self_gaps <= 0.0
+        rows = np.nonzero(env_hits.any(axis=1) | self_hits.any(axis=1))[0]
+        objects = self._robot_objects + self._held_objects
+        names = self._part_names
+        request = fcl.CollisionRequest()
+        first, found = None, ()
+        exact = 0
+        for row in rows:
+            placed: set[int] = set()
+
+            def place(i: int, row: int = row, placed: set[int] = placed) -> fcl.CollisionObject:
+                if i not in placed:
+                    objects[i].setTransform(fcl.Transform(poses[row, i, :3, :3], poses[row, i, :3, 3]))
+                    placed.add(i)
+                return objects[i]
+
+            contacts: dict[Contact, None] = {}
+            for k in np.nonzero(env_hits[row])[0]:
+                i, j = int(pr[k]), int(po[k])
+                exact += 1
+                if fcl.collide(place(i), self._obs_objects[j], request, fcl.CollisionResult()):
+                    contacts[Contact(names[i], self.obstacles[j].name)] = None
+            for k in np.nonzero(self_hits[row])[0]:
+                i, j = int(pi[k]), int(pj[k])
+                exact += 1
+                if fcl.collide(place(i), place(j), request, fcl.CollisionResult()):
+                    contacts[Contact(names[i], names[j])] = None
+            if contacts:
+                first, found = int(row), tuple(contacts)
+                if stop_at_first:
+                    break
+        return _Samples(first, found, g_env, g_self, self.sweep_radii(frames), frames[:, -1, :3, 3], exact)
+
+    def _active_obstacles(self, ignore_groups: tuple[str, ...]) -> np.ndarray:
+        if not ignore_groups:
+            return np.ones(len(self.obstacles), dtype=bool)
+        return np.array([not any(g == p or g.startswith(p + ":") for p in ignore_groups) for g in self._obs_group],
+                        dtype=bool).reshape(-1)
+
+    def first_contact(self, qs, finger_half_opening: float = 0.0,
+                      ignore_groups: tuple[str, ...] = ()) -> tuple[int, tuple[Contact, ...]] | None:
+        """Exact check of every configuration (rows of qs), no interval reasoning: the first colliding row and
+        its contacts, or None. For validators that sample densely themselves."""
+        qs = np.atleast_2d(np.asarray(qs, dtype=float))
+        result = self._evaluate(qs, finger_half_opening, ignore_groups)
+        return None if result.first is None else (result.first, result.contacts)
+
     def check_joint_path(self, waypoints, finger_half_opening: float = 0.0, ignore_groups: tuple[str, ...] = (),
-                         max_step: float = math.radians(1.0)) -> PathCheck:
+                         max_step: float = math.radians(1.0), linear_step: float = 0.005) -> PathCheck:
         """Check a joint path (piecewise linear through the waypoints) for collisions.
 
-        Sound and coarse to fine: from each checked configuration the path advances as far as the clearance
-        bound certifies (no point of the arm can travel farther than the clearance), but at least `max_step`
-        rad of joint motion (1 deg); so where the arm is close to something it is sampled at <= 1 deg and
-        where it is far it jumps, and every waypoint's segment is covered.
+        Sound and coarse to fine, in batches: configurations at most `max_step` apart in every joint are
+        checked exactly; between two of them the interval is certified free when the clearance bounds at its
+        ends exceed the farthest any point of the arm can travel (sum over joints of joint motion x reach);
+        where they do not (the arm is close to something), it is refined until neighbouring checked
+        configurations are <= `max_step` (1 deg) and <= `linear_step` (5 mm of TCP travel) apart.
         """
-        qs = np.array([np.asarray(w, dtype=float) for w in waypoints])
-        deltas = np.diff(qs, axis=0)
-        spans = np.max(np.abs(deltas), axis=1) if len(qs) > 1 else np.zeros(0)
-        checks = 0
-        segment, s = 0, 0.0  # position on the polyline: segment index and fraction within it
-        while True:
-            q = qs[segment] + s * deltas[segment] if segment < len(deltas) else qs[-1]
-            contacts, bound, _ = self.inspect(q, finger_half_opening, ignore_groups)
-            checks += 1
-            if contacts:
-                return PathCheck(False, tuple(contacts), segment, checks)
-            if segment >= len(deltas):
-                return PathCheck(True, (), None, checks)
-            env_budget, self_budget = 0.9 * self._last_env_bound, 0.9 * self._last_self_bound
-            radii = self._sweep_radii() + max(bound, 0.0)
-            joint_budget = max_step  # the minimum advance, in rad of the fastest joint
-            while segment < len(deltas):
-                delta, span = deltas[segment], spans[segment]
-                if span == 0.0:
-                    segment, s = segment + 1, 0.0
-                    continue
-                travel = np.abs(delta) * radii
-                per_env, per_self = float(travel.sum()), float(travel[1:].sum())
-                room = 1.0 - s
-                by_bound = min(env_budget / per_env if per_env > 0 else math.inf,
-                               self_budget / per_self if per_self > 0 else math.inf)
-                by_step = joint_budget / span
-                advance = min(room, max(by_bound, by_step))
-                if advance < room:
-                    s += advance
-                    break
-                env_budget -= room * per_env
-                self_budget -= room * per_self
-                joint_budget -= room * span
-                segment, s = segment + 1, 0.0
-                if env_budget <= 0 and self_budget <= 0 and joint_budget <= 0:
-                    break
+        qs = np.array([np.asarray(w, dtype=float) for w in waypoints]).reshape(-1, 6)
+        dense, segment_of = _densify(qs, max_step)
+        variation = np.vstack([np.zeros((1, 6)), np.cumsum(np.abs(np.diff(dense, axis=0)), axis=0)])
+        u = _stride(variation, max_step)
+        samples = self._evaluate(_at(dense, u), finger_half_opening, ignore_groups)
+        checks = len(u)
+        for _ in range(MAX_REFINEMENTS):
+            if samples.first is not None:
+                return PathCheck(False, samples.contacts, int(segment_of[int(u[samples.first])]), checks)
+            bad = self._uncertified(u, samples, variation, max_step, linear_step)
+            if not np.any(bad):
+                break
+            new_u = np.concatenate([_inside(u[k], u[k + 1], samples.tcp[k], samples.tcp[k + 1],
+                                            variation, max_step, linear_step) for k in np.nonzero(bad)[0]])
+            if not len(new_u):
+                break
+            extra = self._evaluate(_at(dense, new_u), finger_half_opening, ignore_groups)
+            checks += len(new_u)
+            u, samples = _merge(u, samples, new_u, extra)
+        if samples.first is not None:
+            return PathCheck(False, samples.contacts, int(segment_of[int(u[samples.first])]), checks)
+        return PathCheck(True, (), None, checks)
+
+    @staticmethod
+    def _uncertified(u: np.ndarray, s: _Samples, variation: np.ndarray, max_step: float,
+                     linear_step: float) -> np.ndarray:
+        """Intervals between neighbouring samples that the clearance bounds do not certify and that are
+        coarser than the sampling resolution."""
+        if len(u) < 2:
+            return np.zeros(0, dtype=bool)
+        v = _variation_at(variation, u[1:]) - _variation_at(variation, u[:-1])
+        total = v.sum(axis=1)
+        radii = np.minimum(s.radii[:-1], s.radii[1:])
+        # A point's distance to a joint axis grows by at most its own travel T within the interval, so
+        # T <= sum_j v_j (r_j + T), i.e. T <= sum_j v_j r_j / (1 - sum_j v_j).
+        scale = 1.0 / np.maximum(1.0 - total, 1e-9)
+        travel_env = np.sum(v * radii, axis=1) * scale
+        travel_self = np.sum(v[:, 1:] * radii[:, 1:], axis=1) * scale  # J1 turns both parts of a pair alike
+        certified = (CLEARANCE_SAFETY * (s.g_env[:-1] + s.g_env[1:]) > travel_env) & \
+                    (CLEARANCE_SAFETY * (s.g_self[:-1] + s.g_self[1:]) > 2.0 * travel_self)
+        chord = np.linalg.norm(s.tcp[1:] - s.tcp[:-1], axis=1)
+        fine = (v.max(axis=1) <= max_step * (1 + 1e-9)) & (chord <= linear_step)
+        tiny = v.max(axis=1) <= max_step / 64  # finer than any sampling this check promises: accept
+        return total.astype(bool) & ~certified & ~fine & ~tiny
+
+
+@dataclass(frozen=True, slots=True)
+class _Samples:
+    """Per-configuration results of one batch: the first colliding row and its contacts, clearance bounds to
+    obstacles (and base pairs) and between moving self pairs, joint reach radii and TCP positions."""
+
+    first: int | None
+    contacts: tuple[Contact, ...]
+    g_env: np.ndarray
+    g_self: np.ndarray
+    radii: np.ndarray
+    tcp: np.ndarray
+    exact: int
+
+
+# Obstacle pairs farther apart than this over a whole batch skip the per-configuration bound computation.
+PAIR_MARGIN = 0.05
+# The clearance bounds certify an interval only with 10 % to spare (rounding of the FK and of fcl).
+CLEARANCE_SAFETY = 0.9
+MAX_REFINEMENTS = 6
+
+
+def _densify(qs: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
+    """The polyline through the waypoints with steps of at most max_step in every joint, and the index of the
+    waypoint segment each point lies on."""
+    if len(qs) == 1:
+        return qs, np.zeros(1, dtype=int)
+    deltas = np.diff(qs, axis=0)
+    pieces = np.maximum(1, np.ceil(np.max(np.abs(deltas), axis=1) / max_step - 1e-9).astype(int))
+    if np.all(pieces == 1):  # already dense (a sampled trajectory)
+        return qs, np.concatenate([[0], np.arange(len(deltas))])
+    segment = np.repeat(np.arange(len(deltas)), pieces)
+    ends = np.cumsum(pieces)
+    fraction = (np.arange(len(segment)) - (ends - pieces)[segment] + 1) / pieces[segment]
+    dense = qs[segment] + fraction[:, None] * deltas[segment]
+    return np.vstack([qs[:1], dense]), np.concatenate([[0], segment])
+
+
+def _stride(variation: np.ndarray, max_step: float) -> np.ndarray:
+    """Dense points to check first (both ends included): the last of each run of points within half a step of
+    cumulative motion, so neighbours are about max_step apart. Only a first guess: `_uncertified` refines
+    whatever is coarser than the resolution."""
+    c = np.max(variation, axis=1) if len(variation) else np.zeros(0)
+    group = np.floor(c / (max_step / 2.0))
+    last = np.nonzero(np.diff(group) != 0)[0]
+    chosen = np.unique(np.concatenate([[0], last, [len(variation) - 1]]))
+    return chosen.astype(float)
+
+
+def _variation_at(variation: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Cumulative per-joint motion at fractional polyline positions u."""
+    k = np.minimum(np.floor(u).astype(int), len(variation) - 2) if len(variation) > 1 else np.zeros(len(u), int)
+    f = (u - k)[:, None]
+    upper = variation[np.minimum(k + 1, len(variation) - 1)]
+    return variation[k] * (1 - f) + upper * f
+
+
+def _at(dense: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Configurations at fractional polyline positions u (linear between dense points)."""
+    if len(dense) == 1:
+        return np.repeat(dense, len(u), axis=0)
+    k = np.minimum(np.floor(u).astype(int), len(dense) - 2)
+    f = (u - k)[:, None]
+    return dense[k] * (1 - f) + dense[k + 1] * f
+
+
+def _inside(ua: float, ub: float, tcp_a: np.ndarray, tcp_b: np.ndarray, variation: np.ndarray, max_step: float,
+            linear_step: float) -> np.ndarray:
+    """New sample positions strictly inside (ua, ub): the dense points there, else an even subdivision fine
+    enough for the joint and TCP resolutions."""
+    inner = np.arange(math.floor(ua) + 1, math.ceil(ub))
+    inner = inner[(inner > ua) & (inner < ub)].astype(float)
+    if len(inner):
+        return inner
+    v = float(np.max(_variation_at(variation, np.array([ub]))[0] - _variation_at(variation, np.array([ua]))[0]))
+    chord = float(np.linalg.norm(tcp_b - tcp_a))
+    n = max(2, int(math.ceil(max(v / max_step, chord / linear_step))))
+    return ua + (ub - ua) * np.arange(1, n) / n
+
+
+def _merge(u: np.ndarray, a: _Samples, new_u: np.ndarray, b: _Samples) -> tuple[np.ndarray, _Samples]:
+    """Both sample sets in path order (the first contact, if any, is the earliest along the path)."""
+    all_u = np.concatenate([u, new_u])
+    order = np.argsort(all_u, kind="stable")
+    firsts = [x for x in ((a.first, a.contacts, u), (b.first, b.contacts, new_u)) if x[0] is not None]
+    first, contacts = None, ()
+    if firsts:
+        at, contacts, where = min(firsts, key=lambda x: x[2][x[0]])
+        first = int(np.nonzero(all_u[order] == where[at])[0][0])
+
+    def cat(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.concatenate([x, y])[order]
+
+    return all_u[order], _Samples(first, contacts, cat(a.g_env, b.g_env), cat(a.g_self, b.g_self),
+                                  cat(a.radii, b.radii), cat(a.tcp, b.tcp), a.exact + b.exact)
