@@ -39,7 +39,10 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # At k = 0 or k = n the bound is exactly 0 or 1; the formula leaves rounding error there.
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return lo, hi
 
 
 def random_fault_plan(rng: np.random.Generator) -> list[dict[str, Any]]:
@@ -128,6 +131,7 @@ class TrialStats:
     joint_limit_violations: int
     lost_pieces: int
     errors: int
+    verified_successes: int = 0  # successes whose every piece the simulator confirms within tolerance
 
 
 def summarize(name: str, reports: Sequence[Any]) -> TrialStats:
@@ -153,6 +157,7 @@ def summarize(name: str, reports: Sequence[Any]) -> TrialStats:
         joint_limit_violations=sum(r.joint_limit_violations for r in reports),
         lost_pieces=sum(r.lost_pieces for r in reports),
         errors=sum(1 for r in reports if r.status == "ERROR"),
+        verified_successes=sum(1 for r in ok if r.verified_placed == r.pieces_total),
     )
 
 
@@ -171,6 +176,10 @@ def format_tables(stats: Sequence[TrialStats]) -> str:
             f"{s.robot_time_mean / 60:7.2f}/{s.robot_time_median / 60:5.2f}/{s.robot_time_std / 60:5.2f}      "
             f"{s.wall_time_median:10.1f} {s.regrasps_per_assembly:8.2f} {s.trajectory_length_mean:6.2f} "
             f"{s.pieces_placed_mean:6.2f} {s.collisions:4d} {s.joint_limit_violations:5d} {s.lost_pieces:4d}")
+    lines.append("")
+    for s in stats:
+        lines.append(f"{s.name}: {s.verified_successes}/{s.successes} successes verified against the simulator "
+                     f"(every cube within 6 mm of its cell)")
     lines += ["", "Failure taxonomy (all failures, recovered or not)", ""]
     for s in stats:
         total = sum(s.failure_kinds.values())
