@@ -55,7 +55,10 @@ def straight_line(kin: M0609Kinematics, q_start: np.ndarray, end: np.ndarray, to
     joints = [q_start]
     branch = solution_space(q_start)
     for k, pose in enumerate(poses[1:], start=1):
-        q, pos_err, rot_err = kin.refine(pose, joints[-1])
+        # Equal steps along the line: the linear extrapolation of the last two solutions is ~1e-8 off after one
+        # solver step, where the last solution alone needs two.
+        seed = joints[-1] if k == 1 else 2.0 * joints[-1] - joints[-2]
+        q, pos_err, rot_err = kin.refine(pose, seed)
         if pos_err > tol or rot_err > tol:
             return CartesianPath(tuple(poses), np.array(joints), False, f"no IK at waypoint {k} of {len(poses) - 1}")
         if not kin.limits.within_soft(q, 1e-7):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
@@ -169,9 +170,14 @@ def _class_of(rotation_index: int) -> tuple[int, int, int]:
 
 def target_rotations(letter: str, orientation: int) -> list[int]:
     """Indices of the rotations that turn the piece into the target orientation's shape."""
+    return list(_target_rotations(letter, orientation))
+
+
+@cache
+def _target_rotations(letter: str, orientation: int) -> tuple[int, ...]:
     cells = piece_by_name(letter).cells
     shape = orientations(cells)[orientation]
-    return [i for i, r in enumerate(ROTATIONS) if normalize(rotate(cells, r)) == shape]
+    return tuple(i for i, r in enumerate(ROTATIONS) if normalize(rotate(cells, r)) == shape)
 
 
 # --- the planner ----------------------------------------------------------------------------------------
@@ -222,9 +228,7 @@ class PickPlacePlanner:
         mid = np.eye(4)
         mid[:3, 3] = (pa[:3, 3] + pb[:3, 3]) / 2 + np.array([0, 0, SPLIT_LIFT])
         mid[:3, :3] = Slerp([0, 1], Rotation.from_matrix(np.stack([pa[:3, :3], pb[:3, :3]])))(0.5).as_matrix()
-        for sol in self.kin.ik(mid, reference_q=(qa + qb) / 2):
-            if sol.sol_space != solution_space(qa):
-                continue
+        for sol in self.kin.iter_ik(mid, reference_q=(qa + qb) / 2, branches=(solution_space(qa),)):
             q_mid = sol.q
             na = max(2, int(math.ceil(np.max(np.abs(q_mid - qa)) / math.radians(1.0))) + 1)
             nb = max(2, int(math.ceil(np.max(np.abs(qb - q_mid)) / math.radians(1.0))) + 1)
@@ -238,17 +242,12 @@ class PickPlacePlanner:
         """Joint move to above `pose`, then the straight descent: (q_above, transit waypoints, descent
         trajectory)."""
         above = _lifted(pose)
-        solutions = self.kin.ik(above, reference_q=q_from)
-        solutions.sort(key=lambda s: float(np.sum(np.abs(s.q - q_from))))
         failures: dict[int, list[str]] = {}
-        for sol in solutions:
+        # Nearest branch first, each polished only when the ones before it failed.
+        for sol in self.kin.iter_ik(above, reference_q=q_from):
             line = straight_line(self.kin, sol.q, pose)
             if not line.ok:
                 failures[sol.sol_space] = [line.reason]
-                continue
-            contacts = self.scene.inspect(line.joints[-1], half, ignore_descent)[0]
-            if contacts:  # coarse first: the bottom of the descent is where contacts are most likely
-                failures[sol.sol_space] = [f"descent: collision: {contacts[0].part} with {contacts[0].other}"]
                 continue
             # What is checked is what is executed: the time-scaled spline through the line's waypoints.
             descent = time_parameterize(line.joints, self.kin.limits, LINE_SPEED_SCALE)

@@ -130,22 +130,28 @@ def regrasp_sequences(letter: str, start: RestClass, goals: frozenset[RestClass]
                       max_regrasps: int = 3) -> list[list[RestClass]]:
     """Shortest class sequences from `start` to any goal (start included), fewest regrasps first, then longer
     alternatives up to `max_regrasps`, so a planner can fall back when a shortest one fails in motion."""
+    return [list(path) for path in _sequences(letter, start, frozenset(goals), max_regrasps)]
+
+
+@cache
+def _sequences(letter: str, start: RestClass, goals: frozenset[RestClass],
+               max_regrasps: int) -> tuple[tuple[RestClass, ...], ...]:
     graph = class_graph(letter)
     if start not in graph:
-        return []
-    found: list[list[RestClass]] = []
+        return ()
+    found: list[tuple[RestClass, ...]] = []
     queue: deque[list[RestClass]] = deque([[start]])
     while queue:
         path = queue.popleft()
         if path[-1] in goals:
-            found.append(path)
+            found.append(tuple(path))
             continue
         if len(path) - 1 >= max_regrasps:
             continue
         for nxt, _ in graph[path[-1]]:
             if nxt not in path:
                 queue.append(path + [nxt])
-    return found
+    return tuple(found)
 
 
 def minimum_regrasps(letter: str, start: RestClass, orientation: int) -> int | None:

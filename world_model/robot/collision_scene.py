@@ -160,6 +160,8 @@ class CollisionScene:
         self._static_rows = np.array([p.link == "base_link" for p in self.primitives])
         self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._last_env_bound = self._last_self_bound = 0.0
+        self._fcl_cache: dict[tuple, fcl.CollisionObject] = {}
+        self._held_cache: dict[int, list[fcl.CollisionObject]] = {}
         self.set_held(None)
         self.set_obstacles(layout_obstacles(layout))
 
@@ -169,11 +171,20 @@ class CollisionScene:
         self.obstacles = list(obstacles)
         self._obs_center = np.array([o.center for o in self.obstacles]).reshape(-1, 3)
         self._obs_half = np.array([o.aabb_half() for o in self.obstacles]).reshape(-1, 3)
-        self._obs_objects = [
-            fcl.CollisionObject(fcl.Box(*(2.0 * np.asarray(o.half))), fcl.Transform(o.rotation, np.asarray(o.center)))
-            for o in self.obstacles
-        ]
+        self._obs_objects = [self._obstacle_object(o) for o in self.obstacles]
         self._obs_group = np.array([o.group for o in self.obstacles])
+
+    def _obstacle_object(self, o: Obstacle) -> fcl.CollisionObject:
+        """The fcl box of an obstacle, built once per distinct box (the table, fixture and placed cubes recur
+        in every scene a plan sets up)."""
+        key = (o.center, o.half, o.rotation.tobytes())
+        found = self._fcl_cache.get(key)
+        if found is None:
+            if len(self._fcl_cache) > FCL_CACHE_SIZE:
+                self._fcl_cache.clear()
+            found = fcl.CollisionObject(fcl.Box(*(2.0 * np.asarray(o.half))), fcl.Transform(o.rotation, np.asarray(o.center)))
+            self._fcl_cache[key] = found
+        return found
 
     def set_cell_contents(self, table_cubes: dict | None = None, assembly_cubes: list | None = None) -> None:
         """Table, fixture, the cubes of each piece on the table ({id: CubeSet, or centres if axis-aligned})
@@ -195,8 +206,10 @@ class CollisionScene:
         self._held_half = half
         self._held_local = np.array([np.block([[np.eye(3), np.asarray(c, float).reshape(3, 1)], [np.zeros((1, 3)), 1.0]])
                                      for c in centers]).reshape(-1, 4, 4)
-        self._held_objects = [fcl.CollisionObject(fcl.Box(2 * half, 2 * half, 2 * half), fcl.Transform())
-                              for _ in centers]
+        if len(centers) not in self._held_cache:  # their poses are set at every check
+            self._held_cache[len(centers)] = [fcl.CollisionObject(fcl.Box(2 * half, 2 * half, 2 * half), fcl.Transform())
+                                              for _ in centers]
+        self._held_objects = self._held_cache[len(centers)]
         self._static_rows = np.array([p.link == "base_link" for p in self.primitives] + [False] * len(centers))
         self._part_half_local = np.vstack([self._half_local, np.full((len(centers), 3), half)])
         self._part_names = [p.link for p in self.primitives] + ["held"] * len(centers)
@@ -304,16 +317,16 @@ class CollisionScene:
         if len(self._held_local):
             poses = np.concatenate([poses, frames[:, -1:] @ self._held_local[None]], axis=1)
         centers = poses[:, :, :3, 3]
-        halves = np.einsum("nrij,rj->nri", np.abs(poses[:, :, :3, :3]), self._part_half_local)
+        halves = (np.abs(poses[:, :, :3, :3]) @ self._part_half_local[:, :, None])[..., 0]
         # Obstacle pairs: keep those a part's AABB over the whole batch comes within PAIR_MARGIN of; any
         # other pair is farther than its batch-wide gap at every row, which then bounds the clearance.
         moving = np.nonzero(~self._static_rows)[0]
         active = np.nonzero(self._active_obstacles(ignore_groups))[0]
         env_floor = math.inf
         pr = po = np.zeros(0, dtype=int)
+        lo_all, hi_all = (centers - halves).min(axis=0), (centers + halves).max(axis=0)
         if len(active):
-            lo = (centers[:, moving] - halves[:, moving]).min(axis=0)
-            hi = (centers[:, moving] + halves[:, moving]).max(axis=0)
+            lo, hi = lo_all[moving], hi_all[moving]
             oc, oh = self._obs_center[active], self._obs_half[active]
             d = np.maximum(np.maximum(lo[:, None] - (oc + oh)[None], (oc - oh)[None] - hi[:, None]), 0.0)
             wide = np.sqrt(np.sum(d * d, axis=2))
@@ -325,10 +338,18 @@ class CollisionScene:
         d = np.abs(centers[:, pr] - self._obs_center[po]) - halves[:, pr] - self._obs_half[po]
         env_gaps = np.sqrt(np.sum(np.maximum(d, 0.0) ** 2, axis=2))
         pi, pj, self_base = self._self_pair_indices(len(self._held_local))
+        # Self pairs likewise: two parts whose AABBs over the whole batch stay PAIR_MARGIN apart are at least
+        # that far apart at every row.
+        d = np.maximum(np.maximum(lo_all[pi] - hi_all[pj], lo_all[pj] - hi_all[pi]), 0.0)
+        wide = np.sqrt(np.sum(d * d, axis=1))
+        near = wide <= PAIR_MARGIN
+        far_base, far_moving = wide[~near & self_base], wide[~near & ~self_base]
+        pi, pj, self_base = pi[near], pj[near], self_base[near]
         d = np.abs(centers[:, pi] - centers[:, pj]) - halves[:, pi] - halves[:, pj]
         self_gaps = np.sqrt(np.sum(np.maximum(d, 0.0) ** 2, axis=2))
+        env_floor = min(env_floor, float(far_base.min(initial=math.inf)))
         g_env = np.minimum(env_gaps.min(axis=1, initial=env_floor), self_gaps[:, self_base].min(axis=1, initial=math.inf))
-        g_self = self_gaps[:, ~self_base].min(axis=1, initial=math.inf)
+        g_self = self_gaps[:, ~self_base].min(axis=1, initial=float(far_moving.min(initial=math.inf)))
         # Exact checks, row by row in path order, only where AABBs overlap.
         env_hits, self_hits = env_gaps <= 0.0, self_gaps <= 0.0
         rows = np.nonzero(env_hits.any(axis=1) | self_hits.any(axis=1))[0]
@@ -388,6 +409,8 @@ class CollisionScene:
         configurations are <= `max_step` (1 deg) and <= `linear_step` (5 mm of TCP travel) apart.
         """
         qs = np.array([np.asarray(w, dtype=float) for w in waypoints]).reshape(-1, 6)
+        # A first pass at about the resolution: one batch, and a second only where the bounds do not certify
+        # and the first was coarser than the resolution (a coarser first pass costs more batches than rows saved).
         dense, segment_of = _densify(qs, max_step)
         variation = np.vstack([np.zeros((1, 6)), np.cumsum(np.abs(np.diff(dense, axis=0)), axis=0)])
         u = _stride(variation, max_step)
@@ -447,11 +470,12 @@ class _Samples:
     exact: int
 
 
+FCL_CACHE_SIZE = 4096  # distinct obstacle boxes kept as fcl objects
 # Obstacle pairs farther apart than this over a whole batch skip the per-configuration bound computation.
 PAIR_MARGIN = 0.05
 # The clearance bounds certify an interval only with 10 % to spare (rounding of the FK and of fcl).
 CLEARANCE_SAFETY = 0.9
-MAX_REFINEMENTS = 6
+MAX_REFINEMENTS = 8
 
 
 def _densify(qs: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -500,16 +524,19 @@ def _at(dense: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 def _inside(ua: float, ub: float, tcp_a: np.ndarray, tcp_b: np.ndarray, variation: np.ndarray, max_step: float,
             linear_step: float) -> np.ndarray:
-    """New sample positions strictly inside (ua, ub): the dense points there, else an even subdivision fine
-    enough for the joint and TCP resolutions."""
-    inner = np.arange(math.floor(ua) + 1, math.ceil(ub))
-    inner = inner[(inner > ua) & (inner < ub)].astype(float)
-    if len(inner):
-        return inner
-    v = float(np.max(_variation_at(variation, np.array([ub]))[0] - _variation_at(variation, np.array([ua]))[0]))
+    """New sample positions strictly inside (ua, ub), evenly spaced in joint motion and as many as the joint
+    and TCP resolutions need (from the interval's joint motion and its ends' TCP distance)."""
+    va, vb = _variation_at(variation, np.array([ua, ub]))
+    v = float(np.max(vb - va))
     chord = float(np.linalg.norm(tcp_b - tcp_a))
-    n = max(2, int(math.ceil(max(v / max_step, chord / linear_step))))
-    return ua + (ub - ua) * np.arange(1, n) / n
+    n = max(2, int(math.ceil(max(v / max_step, chord / linear_step) - 1e-9)))
+    lo, hi = int(math.floor(ua)), min(int(math.ceil(ub)), len(variation) - 1)
+    knots = np.arange(lo, hi + 1, dtype=float)
+    measure = np.max(variation[lo:hi + 1], axis=1)  # non-decreasing along the polyline
+    targets = np.max(va) + (np.max(vb) - np.max(va)) * np.arange(1, n) / n
+    u = np.interp(targets, measure, knots)
+    u = u[(u > ua) & (u < ub)]
+    return np.unique(u) if len(u) else ua + (ub - ua) * np.arange(1, n) / n
 
 
 def _merge(u: np.ndarray, a: _Samples, new_u: np.ndarray, b: _Samples) -> tuple[np.ndarray, _Samples]:

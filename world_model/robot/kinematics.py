@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -250,7 +251,7 @@ class M0609Kinematics:
         self._set(np.asarray(q, dtype=float))
         return np.array(self.robot.frame_jacobian(frame, "local_world_aligned"))[:, 6:12]
 
-    def refine(self, target: np.ndarray, seed: np.ndarray, iterations: int = 30, tol: float = 1e-10):
+    def refine(self, target: np.ndarray, seed: np.ndarray, iterations: int = 30, tol: float = 1e-8):
         """Polish a seed with placo's solver toward the TCP target; returns (q, position err m, angle err rad)."""
         state = self.robot.state.q
         state[self._arm] = seed
@@ -258,12 +259,11 @@ class M0609Kinematics:
         self.robot.update_kinematics()
         self._task.T_world_frame = target
         pos_err = rot_err = math.inf
-        # A 0.2 mm seed converges quadratically: two steps reach ~1e-11, so check only from then on.
-        for step in range(iterations):
+        # Quadratic convergence: a 0.2 mm seed (closed form) or an extrapolated line waypoint reaches ~1e-8
+        # in one step, so the error is checked after every step (cheaper than a second solve).
+        for _ in range(iterations):
             self.solver.solve(True)
             self.robot.update_kinematics()
-            if step < 1:
-                continue
             current = self.robot.get_T_world_frame("tcp")
             d = current[:3, 3] - target[:3, 3]
             pos_err = math.sqrt(float(d @ d))
@@ -279,18 +279,29 @@ class M0609Kinematics:
 
         Each is the 2*pi-equivalent nearest `reference_q` (default zeros); `branches` restricts the spaces.
         """
+        found = list(self.iter_ik(target, reference_q, branches, tol, nearest_first=False))
+        return sorted(found, key=lambda s: s.sol_space)
+
+    def iter_ik(self, target: np.ndarray, reference_q=None, branches: tuple[int, ...] | None = None,
+                tol: float = 1e-6, nearest_first: bool = True) -> Iterator[IKSolution]:
+        """The solutions of `ik`, polished lazily: nearest `reference_q` first (by the closed-form seed's
+        joint distance) when `nearest_first`, so a caller that takes the first clean one polishes one."""
         target = np.asarray(target, dtype=float)
         reference = np.zeros(6) if reference_q is None else np.asarray(reference_q, dtype=float)
         flange = target.copy()
         flange[:3, 3] = target[:3, 3] - TCP_OFFSET * target[:3, 2]
         lo, hi = self._soft
-        solutions: list[IKSolution] = []
+        seeds = []
         for space, seed in sorted(analytic_seeds(flange, float(reference[3])).items()):
             if branches is not None and space not in branches:
                 continue
             seed = _wrap_near(seed, reference, lo, hi)
-            if seed is None:
-                continue
+            if seed is not None:
+                seeds.append((space, seed))
+        if nearest_first:
+            seeds.sort(key=lambda item: float(np.sum(np.abs(item[1] - reference))))
+        solutions: list[IKSolution] = []
+        for space, seed in seeds:
             q, pos_err, rot_err = self.refine(target, seed)
             if pos_err > tol or rot_err > tol or not self.limits.within_soft(q, 1e-7):
                 continue
@@ -298,5 +309,6 @@ class M0609Kinematics:
                 continue  # polishing slid onto another branch (a singular target): keep that branch's own
             if any(float(np.max(np.abs(q - s.q))) < 1e-5 for s in solutions):
                 continue
-            solutions.append(IKSolution(q, space, pos_err, rot_err))
-        return solutions
+            solution = IKSolution(q, space, pos_err, rot_err)
+            solutions.append(solution)
+            yield solution
