@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drivers.interfaces import CameraFrame
+from skills.perception.depth_filter import clean_burst
 from world_model.robot.tooling import CameraIntrinsics
 
 
@@ -27,7 +28,5 @@ class DepthView:
 
 def view_from_burst(frames: Sequence[CameraFrame], intrinsics: CameraIntrinsics, camera_to_base: np.ndarray) -> DepthView:
     """Filter a burst of driver frames (temporal + spatial) into one view taken from `camera_to_base`."""
-    from skills.perception.depth_filter import clean_burst
-
     depth, rgb = clean_burst([f.depth for f in frames], [f.rgb for f in frames])
     return DepthView(depth, rgb, intrinsics, np.asarray(camera_to_base, dtype=float))
