@@ -29,6 +29,8 @@ QUARTER_TURNS = (
 HOUSING_BELOW_TCP = RG2.flange_to_tcp - RG2.body_size[2]  # m from the TCP up to the housing's underside
 HOUSING_MARGIN = 0.005
 PLACE_GAP = 0.0012  # m of extra spacing per cell in the assembly
+# Fingertips reach RG2.pad_length / 2 below the TCP; gripping this much higher clears the 10 mm fixture by 2 mm.
+FIXTURE_LIFT = 0.0095
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,19 +104,24 @@ class GraspRun:
     axis: int
     layer: int
     width: float
+    lift: float = 0.0  # m the TCP sits above the run's centre (fingertips clear a low obstacle)
 
 
-def grasp_runs(cells: Iterable[Cell], cube_size: float, blocked: frozenset[Cell] = frozenset()) -> list[GraspRun]:
+def grasp_runs(cells: Iterable[Cell], cube_size: float, blocked: frozenset[Cell] = frozenset(),
+               low: frozenset[Cell] = frozenset()) -> list[GraspRun]:
     """Runs that leave both finger columns free of the piece and of `blocked` cells, with the housing clear,
-    best first (closest to the centre of mass, then highest)."""
+    best first (closest to the centre of mass, then highest). A finger may stand over a `low` cell (the
+    fixture) when the run is on the floor, by gripping FIXTURE_LIFT higher on the cubes."""
     key = tuple(sorted(tuple(int(v) for v in c) for c in cells))
     # Only blocked cells next to the piece matter; keying on them keeps the cache small.
     near = frozenset(b for b in blocked if any(abs(b[0] - c[0]) + abs(b[1] - c[1]) <= 1 for c in key))
-    return list(_grasp_runs(key, round(cube_size, 6), near))
+    near_low = frozenset(b for b in low if any(abs(b[0] - c[0]) + abs(b[1] - c[1]) <= 1 for c in key))
+    return list(_grasp_runs(key, round(cube_size, 6), near, near_low))
 
 
 @lru_cache(maxsize=100_000)
-def _grasp_runs(cells: tuple[Cell, ...], cube_size: float, blocked: frozenset[Cell]) -> tuple[GraspRun, ...]:
+def _grasp_runs(cells: tuple[Cell, ...], cube_size: float, blocked: frozenset[Cell],
+                low: frozenset[Cell] = frozenset()) -> tuple[GraspRun, ...]:
     arr = np.array(cells, dtype=int)
     occupied = {tuple(c) for c in arr} | set(blocked)
     own = {tuple(c) for c in arr}
@@ -135,10 +142,15 @@ def _grasp_runs(cells: tuple[Cell, ...], cube_size: float, blocked: frozenset[Ce
             layer = int(c[2]) - zmin
             housing_clear = (zmax - zmin + 1) * cube_size < (layer + 0.5) * cube_size + HOUSING_BELOW_TCP - HOUSING_MARGIN
             width = float((hi - lo)[axis] + 1) * cube_size
+            lift = 0.0
+            if int(c[2]) == 0 and any(tuple(end) in low for end in (lo - step, hi + step)):
+                lift = FIXTURE_LIFT
+                housing_clear = housing_clear or (zmax - zmin + 1) * cube_size < (
+                    0.5 * cube_size + lift + HOUSING_BELOW_TCP - HOUSING_MARGIN)
             if finger_blocked or not housing_clear or width + 0.024 > RG2.stroke_max:
                 continue
             key = (axis, tuple(lo), tuple(hi))
-            found[key] = GraspRun((lo + hi) / 2.0, axis, int(c[2]), width)
+            found[key] = GraspRun((lo + hi) / 2.0, axis, int(c[2]), width, lift)
     # A single cube held far from the centre of mass lets the piece swing: longer runs, nearer the centre first.
     return tuple(sorted(found.values(), key=lambda r: (float(np.linalg.norm((r.centre - com)[:2]))
                                                        - 0.6 * (r.width / cube_size - 1), -r.layer)))
@@ -183,14 +195,15 @@ def _matching_runs(grid: RestingGrid, target: tuple[Cell, ...], occupied: frozen
     k, offset = turn
     rot = QUARTER_TURNS[k]
     # Fingers in the assembly must miss placed cubes and, on the floor layer, the L-shaped fixture.
-    blocked_at_target = frozenset(occupied) | _FIXTURE
-    target_runs = {(tuple(r.centre.tolist()), r.axis) for r in grasp_runs(target, layout.cube_size, blocked_at_target)}
+    target_runs = {(tuple(r.centre.tolist()), r.axis): r
+                   for r in grasp_runs(target, layout.cube_size, frozenset(occupied), _FIXTURE)}
     runs = []
     for run in grasp_runs(grid.cells, grid.cube_size):
         target_centre = rot @ run.centre + offset
         target_axis = int(abs((rot @ np.eye(3)[run.axis])[1]) > 0.5)
-        if (tuple(target_centre.tolist()), target_axis) in target_runs:
-            runs.append(run)
+        at_target = target_runs.get((tuple(target_centre.tolist()), target_axis))
+        if at_target is not None:
+            runs.append(GraspRun(run.centre, run.axis, run.layer, run.width, at_target.lift))
     return k, offset, runs
 
 
@@ -218,10 +231,10 @@ def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: fr
     out = []
     for run in runs:
         target_centre = rot @ run.centre + offset
-        pick_pos = grid.world(run.centre)
+        pick_pos = grid.world(run.centre) + [0.0, 0.0, run.lift]
         pick_yaw = grid.yaw + (math.pi / 2 if run.axis == 1 else 0.0)
         # The assembly stands on the same table the piece rests on, wherever that table really is.
-        place_pos = assembly_point(layout, target_centre, grid.origin[2] - grid.cube_size / 2)
+        place_pos = assembly_point(layout, target_centre, grid.origin[2] - grid.cube_size / 2) + [0.0, 0.0, run.lift]
         place_yaw = pick_yaw - grid.yaw + k * math.pi / 2
         out.append(Transfer(top_down_pose(pick_pos, pick_yaw), top_down_pose(place_pos, place_yaw), run.width, run))
     return out
