@@ -200,49 +200,48 @@ class PickPlacePlanner:
         self.scene.set_cell_contents(table, assembly)
         self.scene.set_held(held)
 
-    def _segment_clear(self, path: np.ndarray, half: float, ignore: tuple[str, ...] = (),
-                       waypoints: np.ndarray | None = None) -> str:
-        """Why a path is unsafe ('' if it is not): the guard on the dense `path` (a straight move when
-        `waypoints` is None, else a joint move through them), then collisions along it."""
-        if waypoints is None:
-            reasons = violations(path, self.kin.limits, self.guard)
-        else:
-            reasons = joint_move_violations(path, self.kin.limits, self.guard)
-        if reasons:
-            return "; ".join(reasons)
-        check = self.scene.check_joint_path(path if waypoints is None else waypoints, half, ignore)
-        if not check.free:
-            c = check.contacts[0]
-            return f"collision: {c.part} with {c.other}"
-        return ""
+    def _chain_clear(self, pieces: list[tuple[str, np.ndarray, str]], half: float) -> str:
+        """Why a chain of consecutive motions is unsafe ('' if it is not), prefixed by the failing piece's
+        name. Pieces are (name, positions, kind): 'line' (the guard on every sample), 'joint' (waypoints of a
+        joint move: the guard where it ends, limits all along) or 'checked' (guarded before). Collisions are
+        checked in one batch over the whole chain (one scene, one finger opening)."""
+        polyline, owner = [], []
+        for k, (name, positions, kind) in enumerate(pieces):
+            positions = np.asarray(positions, dtype=float)
+            if kind == "line":
+                reasons = violations(positions, self.kin.limits, self.guard)
+            elif kind == "joint":
+                reasons = joint_move_violations(_joint_samples(positions), self.kin.limits, self.guard)
+            else:
+                reasons = []
+            if reasons:
+                return f"{name}: " + "; ".join(reasons)
+            rows = positions if not polyline else positions[1:]  # each piece starts where the one before ends
+            polyline.append(rows)
+            owner += [k] * (len(rows) - (0 if len(owner) else 1))
+        check = self.scene.check_joint_path(np.vstack(polyline), half)
+        if check.free:
+            return ""
+        c = check.contacts[0]
+        return f"{pieces[owner[check.at_index]][0]}: collision: {c.part} with {c.other}"
 
-    def _joint_move(self, qa: np.ndarray, qb: np.ndarray, half: float, ignore=()) -> tuple[np.ndarray | None, str]:
-        """A clean joint path qa -> qb (direct or through one intermediate waypoint), or the reason it failed."""
-        n = max(2, int(math.ceil(np.max(np.abs(qb - qa)) / math.radians(1.0))) + 1)
-        direct = np.linspace(qa, qb, n)
-        why = self._segment_clear(direct, half, ignore, np.array([qa, qb]))
-        if not why:
-            return np.array([qa, qb]), ""
-        # Split: the Cartesian midpoint raised by SPLIT_LIFT, with the rotation halfway, on qa's branch.
+    def _split_waypoint(self, qa: np.ndarray, qb: np.ndarray) -> list[np.ndarray]:
+        """Intermediate waypoints for a joint move: the Cartesian midpoint raised by SPLIT_LIFT, with the
+        rotation halfway, on qa's branch."""
         pa, pb = self.kin.fk(qa), self.kin.fk(qb)
         mid = np.eye(4)
         mid[:3, 3] = (pa[:3, 3] + pb[:3, 3]) / 2 + np.array([0, 0, SPLIT_LIFT])
         mid[:3, :3] = Slerp([0, 1], Rotation.from_matrix(np.stack([pa[:3, :3], pb[:3, :3]])))(0.5).as_matrix()
-        for sol in self.kin.iter_ik(mid, reference_q=(qa + qb) / 2, branches=(solution_space(qa),)):
-            q_mid = sol.q
-            na = max(2, int(math.ceil(np.max(np.abs(q_mid - qa)) / math.radians(1.0))) + 1)
-            nb = max(2, int(math.ceil(np.max(np.abs(qb - q_mid)) / math.radians(1.0))) + 1)
-            path = np.vstack([np.linspace(qa, q_mid, na), np.linspace(q_mid, qb, nb)[1:]])
-            if not self._segment_clear(path, half, ignore, np.array([qa, q_mid, qb])):
-                return np.array([qa, q_mid, qb]), f"split through an intermediate waypoint ({why})"
-        return None, why
+        return [sol.q for sol in self.kin.iter_ik(mid, reference_q=(qa + qb) / 2, branches=(solution_space(qa),))]
 
-    def _reach(self, q_from: np.ndarray, pose: np.ndarray, half: float, ignore_descent=(),
-               decisions: list | None = None, label: str = "") -> tuple | None:
+    def _reach(self, q_from: np.ndarray, pose: np.ndarray, half: float, decisions: list | None = None,
+               label: str = "", prefix: tuple[str, np.ndarray] | None = None) -> tuple | None:
         """Joint move to above `pose`, then the straight descent: (q_above, transit waypoints, descent
-        trajectory)."""
+        trajectory). `prefix` (name, positions ending at q_from: the lift) runs before them in the same scene
+        and finger opening, so one batched collision check covers the prefix, the transit and the descent."""
         above = _lifted(pose)
         failures: dict[int, list[str]] = {}
+        head = [] if prefix is None else [(prefix[0], prefix[1], "checked")]
         # Nearest branch first, each polished only when the ones before it failed.
         for sol in self.kin.iter_ik(above, reference_q=q_from):
             line = straight_line(self.kin, sol.q, pose)
@@ -251,21 +250,35 @@ class PickPlacePlanner:
                 continue
             # What is checked is what is executed: the time-scaled spline through the line's waypoints.
             descent = time_parameterize(line.joints, self.kin.limits, LINE_SPEED_SCALE)
-            why = self._segment_clear(descent.positions, half, ignore_descent)
+            tail = [("descent", descent.positions, "line")]
+            transit = np.array([q_from, sol.q])
+            why = self._chain_clear(head + [("transit", transit, "joint")] + tail, half)
+            split_note = ""
+            if why.startswith("transit"):
+                for q_mid in self._split_waypoint(q_from, sol.q):
+                    candidate = np.array([q_from, q_mid, sol.q])
+                    why_split = self._chain_clear(head + [("transit", candidate, "joint")] + tail, half)
+                    if not why_split:
+                        transit, split_note = candidate, f"split through an intermediate waypoint ({why})"
+                        why = ""
+                        break
+                    if not why_split.startswith("transit"):
+                        why = why_split
+                        break
+            if prefix is not None and why.startswith(prefix[0]):
+                if decisions is not None:
+                    decisions.append(GuardDecision(GuardAction.REGRASP, f"{label.replace(' place', '')} {why}"))
+                return None
             if why:
-                failures[sol.sol_space] = [f"descent: {why}"]
-                continue
-            transit, why = self._joint_move(q_from, sol.q, half)
-            if transit is None:
-                failures[sol.sol_space] = [f"transit: {why}"]
+                failures[sol.sol_space] = [why]
                 continue
             if decisions is not None:
                 if failures:
                     first = next(iter(failures))
                     decisions.append(GuardDecision(GuardAction.OTHER_BRANCH, f"{label}: solution space {first}: "
                                                    f"{failures[first][0]}; solution space {sol.sol_space} is clear"))
-                if why:
-                    decisions.append(GuardDecision(GuardAction.INTERMEDIATE_WAYPOINT, f"{label}: {why}"))
+                if split_note:
+                    decisions.append(GuardDecision(GuardAction.INTERMEDIATE_WAYPOINT, f"{label}: {split_note}"))
             return sol.q, transit, descent
         if decisions is not None:
             detail = "; ".join(f"sol {b}: {r[0]}" for b, r in failures.items()) or "no IK solution"
@@ -280,28 +293,24 @@ class PickPlacePlanner:
         key = (q0.tobytes(), pick.tobytes(), width)
         if key not in self._pick_cache:  # several places are tried for one pick: plan the pick once
             self._set_scene(task, table, None)
-            self._pick_cache[key] = self._reach(q0, pick, half_open, (), decisions, f"{label} pick")
+            self._pick_cache[key] = self._reach(q0, pick, half_open, decisions, f"{label} pick")
         reached = self._pick_cache[key]
         if reached is None:
             return None
         q_above_pick, transit_a, descent_a = reached
         rest = {k: v for k, v in table.items() if k != piece_id}
         self._set_scene(task, rest, held)
-        lift = _reversed(descent_a)
-        why = self._segment_clear(lift.positions, half_closed)
-        if why:
-            decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} lift: {why}"))
-            return None
-        reached = self._reach(q_above_pick, place, half_closed, (), decisions, f"{label} place")
+        lift = _reversed(descent_a)  # the descent's guard holds for it; its collisions are checked with the place
+        reached = self._reach(q_above_pick, place, half_closed, decisions, f"{label} place", ("lift", lift.positions))
         if reached is None:
             return None
         q_above_place, transit_b, descent_b = reached
         released = place @ np.linalg.inv(tcp_in_piece)
         self._set_scene(task, dict(rest, placed=piece_cubes(released, letter)), None)
         retreat = _reversed(descent_b)
-        why = self._segment_clear(retreat.positions, half_open)
+        why = self._chain_clear([("retreat", retreat.positions, "checked")], half_open)
         if why:
-            decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} retreat: {why}"))
+            decisions.append(GuardDecision(GuardAction.REGRASP, f"{label} {why}"))
             return None
         lim = self.kin.limits
         lines = {"descend to pick": descent_a, "lift": lift, "descend to place": descent_b, "retreat": retreat}
@@ -428,6 +437,15 @@ class PickPlacePlanner:
         tool_angle = math.atan2(probe[1, 2], probe[0, 2])
         radial = math.atan2(*self.layout.regrasp.center[::-1])
         return [radial + offset - tool_angle for offset in (math.pi / 2, -math.pi / 2, 0.0, math.pi)]
+
+def _joint_samples(waypoints: np.ndarray) -> np.ndarray:
+    """A joint move through its waypoints sampled at <= 1 deg (for the guard's limit checks)."""
+    parts = [waypoints[:1]]
+    for qa, qb in zip(waypoints[:-1], waypoints[1:], strict=True):
+        n = max(2, int(math.ceil(np.max(np.abs(qb - qa)) / math.radians(1.0))) + 1)
+        parts.append(np.linspace(qa, qb, n)[1:])
+    return np.vstack(parts)
+
 
 def _reversed(traj: JointTrajectory) -> JointTrajectory:
     """The same path run backwards with the same (symmetric) timing: lift after a descent, retreat."""

@@ -476,6 +476,7 @@ PAIR_MARGIN = 0.05
 # The clearance bounds certify an interval only with 10 % to spare (rounding of the FK and of fcl).
 CLEARANCE_SAFETY = 0.9
 MAX_REFINEMENTS = 8
+STRIDE_FRACTION = 0.5  # first-pass spacing in max_step units (tuned: fewer rows vs a second batch)
 
 
 def _densify(qs: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -498,11 +499,19 @@ def _stride(variation: np.ndarray, max_step: float) -> np.ndarray:
     """Dense points to check first (both ends included): the last of each run of points within half a step of
     cumulative motion, so neighbours are about max_step apart. Only a first guess: `_uncertified` refines
     whatever is coarser than the resolution."""
-    c = np.max(variation, axis=1) if len(variation) else np.zeros(0)
-    group = np.floor(c / (max_step / 2.0))
+    c = _motion_measure(variation)
+    group = np.floor(c / (max_step * STRIDE_FRACTION))
     last = np.nonzero(np.diff(group) != 0)[0]
     chosen = np.unique(np.concatenate([[0], last, [len(variation) - 1]]))
     return chosen.astype(float)
+
+
+def _motion_measure(variation: np.ndarray) -> np.ndarray:
+    """Cumulative largest joint step along the polyline: non-decreasing, and between any two points at least
+    the motion of every joint."""
+    if len(variation) < 2:
+        return np.zeros(len(variation))
+    return np.concatenate([[0.0], np.cumsum(np.max(np.diff(variation, axis=0), axis=1))])
 
 
 def _variation_at(variation: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -532,9 +541,9 @@ def _inside(ua: float, ub: float, tcp_a: np.ndarray, tcp_b: np.ndarray, variatio
     n = max(2, int(math.ceil(max(v / max_step, chord / linear_step) - 1e-9)))
     lo, hi = int(math.floor(ua)), min(int(math.ceil(ub)), len(variation) - 1)
     knots = np.arange(lo, hi + 1, dtype=float)
-    measure = np.max(variation[lo:hi + 1], axis=1)  # non-decreasing along the polyline
-    targets = np.max(va) + (np.max(vb) - np.max(va)) * np.arange(1, n) / n
-    u = np.interp(targets, measure, knots)
+    measure = _motion_measure(variation[lo:hi + 1])
+    ma, mb = np.interp([ua, ub], knots, measure)
+    u = np.interp(ma + (mb - ma) * np.arange(1, n) / n, measure, knots)
     u = u[(u > ua) & (u < ub)]
     return np.unique(u) if len(u) else ua + (ub - ua) * np.arange(1, n) / n
 
