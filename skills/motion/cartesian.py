@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from world_model.robot.kinematics import M0609Kinematics, rotation_angle, solution_space
+from world_model.robot.kinematics import M0609Kinematics, rotation_angle, solution_space, solution_spaces
 
 LINEAR_STEP = 0.005
 ANGULAR_STEP = math.radians(1.0)
@@ -53,19 +53,30 @@ def straight_line(kin: M0609Kinematics, q_start: np.ndarray, end: np.ndarray, to
     q_start = np.asarray(q_start, dtype=float)
     poses = interpolate_poses(kin.fk(q_start), end)
     joints = [q_start]
-    branch = solution_space(q_start)
+    no_ik = None
     for k, pose in enumerate(poses[1:], start=1):
         # Equal steps along the line: the linear extrapolation of the last two solutions is ~1e-8 off after one
         # solver step, where the last solution alone needs two.
         seed = joints[-1] if k == 1 else 2.0 * joints[-1] - joints[-2]
         q, pos_err, rot_err = kin.refine(pose, seed)
         if pos_err > tol or rot_err > tol:
-            return CartesianPath(tuple(poses), np.array(joints), False, f"no IK at waypoint {k} of {len(poses) - 1}")
-        if not kin.limits.within_soft(q, 1e-7):
-            return CartesianPath(tuple(poses), np.array(joints), False, f"joint limit at waypoint {k}")
-        step = float(np.max(np.abs(q - joints[-1])))
-        if step > MAX_JOINT_STEP or solution_space(q) != branch:
-            return CartesianPath(tuple(poses), np.array(joints), False,
-                                 f"branch change at waypoint {k} (joint step {math.degrees(step):.1f} deg)")
+            no_ik = k
+            break
         joints.append(q)
-    return CartesianPath(tuple(poses), np.array(joints), True)
+    # Limits, branch and joint steps for every solved waypoint at once; the first failing one is reported
+    # (in the order a waypoint-by-waypoint check would find it).
+    qs = np.array(joints)
+    lo, hi = kin.limits.soft_lower, kin.limits.soft_upper
+    outside = np.any((qs[1:] < lo - 1e-7) | (qs[1:] > hi + 1e-7), axis=1)
+    steps = np.max(np.abs(np.diff(qs, axis=0)), axis=1)
+    jumped = (steps > MAX_JOINT_STEP) | (solution_spaces(qs[1:]) != solution_space(q_start))
+    bad = np.nonzero(outside | jumped)[0]
+    if len(bad):
+        k = int(bad[0]) + 1
+        if outside[k - 1]:
+            return CartesianPath(tuple(poses), qs[:k], False, f"joint limit at waypoint {k}")
+        return CartesianPath(tuple(poses), qs[:k], False,
+                             f"branch change at waypoint {k} (joint step {math.degrees(steps[k - 1]):.1f} deg)")
+    if no_ik is not None:
+        return CartesianPath(tuple(poses), qs, False, f"no IK at waypoint {no_ik} of {len(poses) - 1}")
+    return CartesianPath(tuple(poses), qs, True)

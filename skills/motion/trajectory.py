@@ -52,7 +52,13 @@ def _path(waypoints: np.ndarray):
                 lambda s: np.zeros((len(s), waypoints.shape[1])), np.abs(delta), np.zeros_like(delta))
     knots = np.linspace(0.0, 1.0, len(waypoints))
     spline = CubicSpline(knots, waypoints, axis=0, bc_type="natural")
-    d1, d2 = spline.derivative(1), spline.derivative(2)
+
+    def d1(s: np.ndarray) -> np.ndarray:
+        return spline(s, 1)
+
+    def d2(s: np.ndarray) -> np.ndarray:
+        return spline(s, 2)
+
     dense = np.linspace(0.0, 1.0, 8 * len(waypoints))
     return spline, d1, d2, np.abs(d1(dense)).max(axis=0), np.abs(d2(dense)).max(axis=0)
 

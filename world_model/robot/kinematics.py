@@ -53,6 +53,16 @@ def solution_space(q: np.ndarray) -> int:
     return shoulder * 4 + elbow * 2 + wrist
 
 
+def solution_spaces(qs: np.ndarray) -> np.ndarray:
+    """`solution_space` of every row of qs (vectorised, same formula)."""
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    reach = A3 * np.sin(qs[:, 1]) + D4 * np.sin(qs[:, 1] + qs[:, 2])
+    shoulder = (reach < 0).astype(int)
+    elbow = ((qs[:, 2] > 0) != shoulder.astype(bool)).astype(int)
+    wrist = (np.sin(qs[:, 4]) < 0).astype(int)
+    return shoulder * 4 + elbow * 2 + wrist
+
+
 def _wrap_near(q: np.ndarray, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
     """The 2*pi-equivalent of q nearest `reference` inside [lower, upper]; None if none fits."""
     out = q + 2.0 * np.pi * np.round((reference - q) / (2.0 * np.pi))
