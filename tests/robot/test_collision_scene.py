@@ -106,3 +106,88 @@ def test_yawed_table_piece_is_a_rotated_obstacle():
     SCENE.set_cell_contents({"p": CubeSet(np.array([centre]), rot_z(np.pi / 4))}, [])
     assert any(c.other.startswith("piece:p") for c in SCENE.inspect(HOME, 0.0125)[0])
     SCENE.set_cell_contents()
+
+
+def test_batched_chain_fk_matches_placo():
+    rng = np.random.default_rng(7)
+    frames = SCENE._frames + ("tcp",)
+    qs = rng.uniform(-3.0, 3.0, (100, 6))
+    opening = 0.031
+    batch = KIN.frame_poses_batch(qs, frames, opening)
+    for q, poses in zip(qs, batch, strict=True):
+        assert np.max(np.abs(np.array(KIN.frame_poses(q, frames, opening)) - poses)) <= 1e-9
+
+
+def test_first_contact_agrees_with_inspect_row_by_row():
+    rng = np.random.default_rng(3)
+    tcp = KIN.fk(HOME)[:3, 3]
+    SCENE.set_cell_contents({"p": [tcp + np.array([0.0, 0.0, -0.03])]}, [tcp + np.array([0.06, 0.0, -0.02])])
+    SCENE.set_held([np.zeros(3)])
+    qs = HOME + rng.normal(0.0, 0.15, (120, 6))
+    hits = [SCENE.in_collision(q, 0.0125) for q in qs]
+    found = SCENE.first_contact(qs, 0.0125)
+    assert any(hits) and not all(hits)
+    assert found is not None and found[0] == hits.index(True)
+    free = [q for q, h in zip(qs, hits, strict=True) if not h]
+    assert SCENE.first_contact(np.array(free), 0.0125) is None
+    SCENE.set_cell_contents()
+    SCENE.set_held(None)
+
+
+near_home = st.lists(st.floats(-0.6, 0.6), min_size=6, max_size=6)
+
+
+@settings(max_examples=30)
+@given(near_home, near_home, st.floats(-0.05, 0.05), st.floats(-0.05, 0.05))
+def test_path_check_is_sound_near_cubes_and_with_a_held_piece(da, db, cx, cy):
+    # Paths around home with cubes on and above the table next to the tool and a held cube: whatever dense
+    # 0.25 deg sampling finds, the batched coarse-to-fine check must find too.
+    qa, qb = HOME + np.array(da), HOME + np.array(db)
+    tcp = KIN.fk(HOME)[:3, 3]
+    SCENE.set_cell_contents({"p": [tcp + np.array([cx, cy, -0.06])]}, [tcp + np.array([cy, cx, -0.12])])
+    SCENE.set_held([np.array([0.0, 0.0, 0.0])])
+    n = int(math.ceil(np.max(np.abs(qb - qa)) / math.radians(0.25))) + 1
+    dense_hit = any(SCENE.in_collision(q, 0.0125) for q in np.linspace(qa, qb, min(n, 300)))
+    check = SCENE.check_joint_path([qa, qb], 0.0125)
+    if dense_hit:
+        assert not check.free
+    SCENE.set_cell_contents()
+    SCENE.set_held(None)
+
+
+def test_path_check_resolution_where_not_certified():
+    # A joint-space descent (two waypoints, ~8 mm of TCP travel per degree) until the fingers, 3 mm wider
+    # than a cube, straddle it: the bounds cannot certify the last part, so neighbouring checked
+    # configurations there must be <= 1 deg and <= 5 mm apart.
+    from skills.motion.cartesian import straight_line
+
+    top = KIN.fk(HOME)
+    bottom = top.copy()
+    bottom[2, 3] -= 0.08
+    line = straight_line(KIN, HOME, bottom)
+    assert line.ok
+    SCENE.set_cell_contents({"p": [bottom[:3, 3]]}, [])
+    SCENE.set_held(None)
+    seen: list[np.ndarray] = []
+    original = SCENE._evaluate
+
+    def recording(qs, *args, **kwargs):
+        seen.extend(np.atleast_2d(qs))
+        return original(qs, *args, **kwargs)
+
+    SCENE._evaluate = recording
+    try:
+        check = SCENE.check_joint_path([HOME, line.joints[-1]], 0.015)
+    finally:
+        del SCENE._evaluate
+    assert check.free
+    order = np.argsort([KIN.fk(q)[2, 3] for q in seen])[::-1]
+    rows = np.array(seen)[order]
+    tcp = np.array([KIN.fk(q)[:3, 3] for q in rows])
+    near = tcp[:, 2] < bottom[2, 3] + 0.03  # the fingers are beside the cube here
+    steps_mm = np.linalg.norm(np.diff(tcp[near], axis=0), axis=1) * 1e3
+    assert len(steps_mm) >= 5 and np.max(steps_mm) <= 5.0 + 1e-6
+    far_steps_mm = np.linalg.norm(np.diff(tcp[~near], axis=0), axis=1) * 1e3
+    assert np.max(far_steps_mm) > 5.0  # up there the first pass (1 deg) is certified and not refined
+    assert np.max(np.abs(np.diff(rows[near], axis=0))) <= math.radians(1.0) + 1e-9
+    SCENE.set_cell_contents()
