@@ -161,6 +161,8 @@ class CollisionScene:
         self._pair_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._last_env_bound = self._last_self_bound = 0.0
         self._fcl_cache: dict[tuple, fcl.CollisionObject] = {}
+        self._targets_key: tuple | None = None
+        self._targets: tuple = ()
         self._held_cache: dict[int, list[fcl.CollisionObject]] = {}
         self.set_held(None)
         self.set_obstacles(layout_obstacles(layout))
@@ -312,10 +314,11 @@ class CollisionScene:
                   stop_at_first: bool = True) -> _Samples:
         """Exact contacts (fcl, on the pairs whose AABBs overlap) and clearance lower bounds at many
         configurations in one batch; contacts are searched in row order and stop at the first colliding row."""
-        frames = self.kin.frame_poses_batch(qs, self._frames + ("tcp",), finger_half_opening)
-        poses = frames[:, self._frame_of] @ self._origins
-        if len(self._held_local):
-            poses = np.concatenate([poses, frames[:, -1:] @ self._held_local[None]], axis=1)
+        # One product gives every primitive, the held cubes, the link origins (for the reach radii) and the TCP.
+        n_prim, n_held = len(self.primitives), len(self._held_local)
+        everything = self.kin.chain.poses_by_plan(qs, self._fk_plan(finger_half_opening))
+        poses = everything[:, :n_prim + n_held]
+        frames = everything[:, n_prim + n_held:]  # link_1 ... link_6, TCP: what sweep_radii reads
         centers = poses[:, :, :3, 3]
         halves = (np.abs(poses[:, :, :3, :3]) @ self._part_half_local[:, :, None])[..., 0]
         # Obstacle pairs: keep those a part's AABB over the whole batch comes within PAIR_MARGIN of; any
@@ -382,7 +385,29 @@ class CollisionScene:
                 first, found = int(row), tuple(contacts)
                 if stop_at_first:
                     break
-        return _Samples(first, found, g_env, g_self, self.sweep_radii(frames), frames[:, -1, :3, 3], exact)
+        return _Samples(first, found, g_env, g_self, self._radii(frames), frames[:, -1, :3, 3], exact)
+
+    def _fk_plan(self, finger_half_opening: float) -> tuple:
+        """The batched-FK plan for every primitive, held cube, link_1 ... link_6 origin and the TCP, cached per
+        opening and held piece."""
+        key = (finger_half_opening, self._held_local.tobytes())
+        if self._targets_key != key:
+            targets = tuple([(p.link, p.origin) for p in self.primitives]
+                            + [("tcp", m) for m in self._held_local]
+                            + [(f"link_{i}", np.eye(4)) for i in range(1, 7)] + [("tcp", np.eye(4))])
+            self._targets = self.kin.chain.target_plan(targets, finger_half_opening)
+            self._targets_key = key
+        return self._targets
+
+    def _radii(self, frames: np.ndarray) -> np.ndarray:
+        """sweep_radii from the (N, 7, 4, 4) poses of link_1 ... link_6 and the TCP."""
+        joints = frames[:, :6, :3, 3]
+        points = frames[:, 1:, :3, 3]
+        distance = np.linalg.norm(points[:, None, :, :] - joints[:, :, None, :], axis=3)
+        distance[:, self._upper_tri] = 0.0
+        radii = distance.max(axis=2) + SKELETON_REACH
+        radii[:, 0] = np.maximum(radii[:, 0], 0.2)
+        return radii
 
     def _active_obstacles(self, ignore_groups: tuple[str, ...]) -> np.ndarray:
         if not ignore_groups:

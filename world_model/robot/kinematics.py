@@ -179,6 +179,40 @@ class ChainFK:
                 c[:, 2], c[:, 3] = o[:, 2], o[:, 3]
                 self._rz_parts[link] = (p, q, c)
 
+    def _moving_ancestor(self, link: str, finger_half_opening: float) -> tuple[str, np.ndarray]:
+        """The nearest link at or above `link` that an arm joint moves (or the root), and the constant
+        transform from it to `link` (fixed joints, fingers at the given opening)."""
+        offset = np.eye(4)
+        while link in self.joints and self.joints[link].kind in ("fixed", "prismatic"):
+            joint = self.joints[link]
+            step = joint.origin.copy()
+            if joint.kind == "prismatic":
+                step[:3, 3] += finger_half_opening * (joint.origin[:3, :3] @ joint.axis)
+            offset = step @ offset
+            link = joint.parent
+        return link, offset
+
+    def poses_of(self, qs, targets: tuple[tuple[str, np.ndarray], ...], finger_half_opening: float = 0.0) -> np.ndarray:
+        """(N, len(targets), 4, 4) world poses of `link @ offset` for each (link, offset) target at each row of
+        qs: the arm links once, then one batched product with the constant offsets (fewer numpy calls than
+        one product per frame, which matters at a few dozen configurations)."""
+        return self.poses_by_plan(qs, self.target_plan(targets, finger_half_opening))
+
+    def target_plan(self, targets: tuple[tuple[str, np.ndarray], ...],
+                    finger_half_opening: float = 0.0) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+        """What `poses_of` computes for these targets (arm links to update, which one each target hangs on,
+        and the constant offsets), for callers that reuse the same targets many times."""
+        resolved = [self._moving_ancestor(link, finger_half_opening) for link, _ in targets]
+        anchors = tuple(dict.fromkeys(link for link, _ in resolved))
+        index = np.array([anchors.index(link) for link, _ in resolved])
+        offsets = np.array([const @ offset for (_, const), (_, offset) in zip(resolved, targets, strict=True)])
+        return anchors, index, offsets
+
+    def poses_by_plan(self, qs, plan: tuple[tuple[str, ...], np.ndarray, np.ndarray]) -> np.ndarray:
+        """`poses_of` with a precomputed `target_plan`."""
+        anchors, index, offsets = plan
+        return self.poses(np.atleast_2d(np.asarray(qs, dtype=float)), anchors)[:, index] @ offsets
+
     def poses(self, qs, frames: tuple[str, ...], finger_half_opening: float = 0.0) -> np.ndarray:
         """(N, len(frames), 4, 4) world poses of the frames at each row of qs (N, 6)."""
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
