@@ -446,17 +446,21 @@ class CollisionScene:
                 return PathCheck(False, samples.contacts, int(segment_of[int(u[samples.first])]), checks)
             bad = self._uncertified(u, samples, variation, max_step, linear_step)
             if not np.any(bad):
-                break
+                return PathCheck(True, (), None, checks)
             new_u = np.concatenate([_inside(u[k], u[k + 1], samples.tcp[k], samples.tcp[k + 1],
                                             variation, max_step, linear_step) for k in np.nonzero(bad)[0]])
-            if not len(new_u):
-                break
             extra = self._evaluate(_at(dense, new_u), finger_half_opening, ignore_groups)
             checks += len(new_u)
             u, samples = _merge(u, samples, new_u, extra)
+        # Not resolved within the refinement budget (never seen): unproven counts as not free.
         if samples.first is not None:
             return PathCheck(False, samples.contacts, int(segment_of[int(u[samples.first])]), checks)
-        return PathCheck(True, (), None, checks)
+        left = np.nonzero(self._uncertified(u, samples, variation, max_step, linear_step))[0]
+        if not len(left):
+            return PathCheck(True, (), None, checks)
+        k = int(left[0])
+        return PathCheck(False, (Contact("path", "not certified at the sampling resolution"),),
+                         int(segment_of[int(u[k])]), checks)
 
     @staticmethod
     def _uncertified(u: np.ndarray, s: _Samples, variation: np.ndarray, max_step: float,
@@ -500,7 +504,7 @@ FCL_CACHE_SIZE = 4096  # distinct obstacle boxes kept as fcl objects
 PAIR_MARGIN = 0.05
 # The clearance bounds certify an interval only with 10 % to spare (rounding of the FK and of fcl).
 CLEARANCE_SAFETY = 0.9
-MAX_REFINEMENTS = 8
+MAX_REFINEMENTS = 20  # each round at least halves every unresolved interval
 STRIDE_FRACTION = 0.5  # first-pass spacing in max_step units (tuned: fewer rows vs a second batch)
 
 
