@@ -52,7 +52,7 @@ def test_readme_example_loads_and_succeeds(tmp_path):
     (tmp_path / "common.yaml").write_text("subtrees: {}\n")
     registry = REGISTRY.copy()
     for cls in (Perceive, ChoosePlacement, PlanGrasp, Grasp):
-        registry.register(cls)
+        registry.register(cls, replace=True)  # the real skills may already be registered in this process
     mission = load_mission(tmp_path / "mission.yaml", registry=registry)
     assert (mission.name, mission.rate_hz, mission.timeout_s) == ("pick_demo", 20.0, 60.0)
     assert mission.world == {"figure": "cube"}
