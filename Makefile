@@ -34,8 +34,8 @@ $(VENV)/.installed-dev: $(VENV)/.installed
 venv: sysdeps $(VENV)/.installed
 venv-dev: sysdeps $(VENV)/.installed-dev
 
-# The main job; until the assembly mission lands this is a small real demonstration tree.
-MISSION ?= trees/missions/demo.yaml
+# The main job: assemble the Soma cube in simulation; the summary ends with the log's path.
+MISSION ?= trees/missions/assemble_cube.yaml
 run: venv
 	$(BIN)/soma run $(MISSION)
 

@@ -17,7 +17,7 @@ world:
 policy:
   chooser: dqn
 log:
-  path: logs/runs/assemble_cube_seed{seed}.mcap
+  path: runs/assemble_cube_seed{seed}.mcap
   camera_hz: 0.0
 
 tree:

@@ -17,7 +17,7 @@ world:
 policy:
   chooser: exact
 log:
-  path: logs/runs/assemble_figure_seed{seed}.mcap
+  path: runs/assemble_figure_seed{seed}.mcap
   camera_hz: 0.0
 
 tree:

@@ -16,7 +16,7 @@ world:
 policy:
   chooser: dqn
 log:
-  path: logs/runs/faults_demo_seed{seed}.mcap
+  path: runs/faults_demo_seed{seed}.mcap
   camera_hz: 0.0
 faults:
   - {when: {event: capture, count: 1}, fault: camera_blackout}
