@@ -43,8 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     ev = subparsers.add_parser(
         "eval", help="greedy evaluation of a policy with a Wilson 95%% interval",
-        description="Play fresh episodes greedily and report success (Wilson 95%% CI), mean legal-mask size per "
-                    "step and dead ends. Last line: 'level <L> greedy success: <x>%% (Wilson 95%% CI <lo>-<hi>)'.")
+        description="Play fresh episodes greedily and report success (Wilson 95% CI), mean legal-mask size per "
+                    "step and dead ends. Last line: 'level <L> greedy success: <x>% (Wilson 95% CI <lo>-<hi>)'.")
     ev.add_argument("--policy", type=Path, default=None,
                     help="checkpoint (default: the shipped one for --order); 'random' for the random legal policy")
     ev.add_argument("--level", type=int, choices=(1, 2, 3), default=3, help="curriculum level (default 3)")

@@ -50,10 +50,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     trial = subparsers.add_parser(
         "trial", help="run randomised trials of a mission and print the result tables",
         description="Run N independent randomised trials (layout, domain randomisation, optionally one random "
-                    "injected fault each) in K worker processes; print success with a Wilson 95%% interval, "
+                    "injected fault each) in K worker processes; print success with a Wilson 95% interval, "
                     "robot and wall time, regrasps, TCP travel, the failure taxonomy, and with --ablations "
                     "the exact planner, guard-off and recovery-off variants. The last line is "
-                    "'success <k>/<n> (<x>%%, Wilson 95%% <lo>-<hi>)'.",
+                    "'success <k>/<n> (<x>%, Wilson 95% <lo>-<hi>)'.",
     )
     trial.add_argument("--mission", required=True, help="mission YAML, e.g. trees/missions/assemble_cube.yaml")
     trial.add_argument("--trials", type=int, default=20, metavar="N", help="trials per configuration (default 20)")
