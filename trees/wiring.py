@@ -333,29 +333,43 @@ def _decision(choice: Any) -> Any:
 
 
 class RobotFrames:
-    """The robot's link, TCP and camera frames on /tf, each relative to its URDF parent (so a URDF viewer
-    fed /robot_description and /tf places every link), from the batched chain FK."""
+    """The robot's frames as robot_state_publisher gives them, each relative to its URDF parent (so a URDF
+    viewer fed /robot_description places every link): fixed joints once on /tf_static, the arm and finger
+    joints on /tf. A joint's transform is origin @ Rz(q) (or a finger's slide), so no FK chain is needed."""
 
     def __init__(self, kinematics: Any) -> None:
-        self.chain = kinematics.chain
-        self.links = tuple(link for link in self.chain.joints)
-        self.parents = tuple(self.chain.joints[link].parent for link in self.links)
-        everything = tuple(dict.fromkeys(self.parents + self.links))
-        self._frames = everything
-        self._parent_index = np.array([everything.index(p) for p in self.parents])
-        self._child_index = np.array([everything.index(c) for c in self.links])
-
-    def transforms(self, q: np.ndarray, gripper_width: float) -> list:
-        """Transform records of every URDF link at joint positions q (rad) and the gripper opening (m)."""
         from scipy.spatial.transform import Rotation
 
         from logs.records import Transform
 
-        poses = self.chain.poses(q, self._frames, finger_half_opening=gripper_width / 2.0)[0]
-        relative = np.linalg.inv(poses[self._parent_index]) @ poses[self._child_index]
-        quats = Rotation.from_matrix(relative[:, :3, :3]).as_quat()
-        return [Transform(parent, child, tuple(rel[:3, 3].tolist()), tuple(quat.tolist()))
-                for parent, child, rel, quat in zip(self.parents, self.links, relative, quats, strict=True)]
+        joints = kinematics.chain.joints
+        self.static = [Transform(j.parent, link, tuple(j.origin[:3, 3].tolist()),
+                                 tuple(Rotation.from_matrix(j.origin[:3, :3]).as_quat().tolist()))
+                       for link, j in joints.items() if j.kind == "fixed"]
+        arm = [(link, j) for link, j in joints.items() if j.kind in ("revolute", "continuous")]
+        fingers = [(link, j) for link, j in joints.items() if j.kind == "prismatic"]
+        self._arm_names = tuple((j.parent, link) for link, j in arm)
+        self._arm_index = np.array([j.arm_index for _, j in arm])
+        self._arm_xyz = [tuple(j.origin[:3, 3].tolist()) for _, j in arm]
+        self._arm_quat = Rotation.from_matrix(np.array([j.origin[:3, :3] for _, j in arm])).as_quat()
+        self._fingers = [(j.parent, link, j.origin[:3, 3], j.origin[:3, :3] @ j.axis,
+                          tuple(Rotation.from_matrix(j.origin[:3, :3]).as_quat().tolist())) for link, j in fingers]
+
+    def transforms(self, q: np.ndarray, gripper_width: float) -> list:
+        """The moving joints' Transform records at joint positions q (rad) and the gripper opening (m)."""
+        from logs.records import Transform
+
+        half = 0.5 * np.asarray(q, dtype=float)[self._arm_index]
+        s, c = np.sin(half), np.cos(half)
+        x, y, z, w = self._arm_quat.T
+        # origin quaternion times a turn about z: (x c + y s, y c - x s, z c + w s, w c - z s)
+        quats = np.stack([x * c + y * s, y * c - x * s, z * c + w * s, w * c - z * s], axis=1).tolist()
+        out = [Transform(parent, child, xyz, tuple(quat))
+               for (parent, child), xyz, quat in zip(self._arm_names, self._arm_xyz, quats, strict=True)]
+        slide = gripper_width / 2.0
+        for parent, child, origin, direction, quat in self._fingers:
+            out.append(Transform(parent, child, tuple((origin + slide * direction).tolist()), quat))
+        return out
 
 
 class _LazyFrames(Sequence):
@@ -605,10 +619,9 @@ def _start_log(run: Run) -> None:
     logger.log_robot_description(URDF_PATH.read_text(encoding="utf-8"))
     mounting = run.camera.mounting() if run.camera is not None else np.eye(4)
     optical = _pose_record(mounting)
-    logger.log_transforms(run.backend.clock.now(), [Transform("link_6", "camera_color_optical_frame",
-                                                              optical.position, optical.orientation)],
-                          static=True)
     run._robot_frames = RobotFrames(run.cell.kin())
+    logger.log_transforms(run.backend.clock.now(), [*run._robot_frames.static, Transform(
+        "link_6", "camera_color_optical_frame", optical.position, optical.orientation)], static=True)
     if run.fault_injector is not None:
         run.fault_injector.injector.add_observer(logger)
     if run.camera is not None:

@@ -49,7 +49,9 @@ def test_log_has_the_robot_the_world_and_the_plans(logged_run):
         tf_children = set()
         for decoded in log.messages("/tf", start=1.0, end=2.0):
             tf_children |= {t.child_frame_id for t in decoded.msg.transforms}
-        assert {"link_1", "link_6", "tcp"} <= tf_children
+        assert {"link_1", "link_6", "rg2_finger_left"} <= tf_children
+        static = {t.child_frame_id for d in log.messages("/tf_static") for t in d.msg.transforms}
+        assert {"tcp", "camera_color_optical_frame"} <= static
         _assert_tf_chain_matches_fk(log)
         end, snapshot = log.world_at(log.duration)
         assert [p.piece for p in snapshot.placed] == [placed]
@@ -59,10 +61,12 @@ def test_log_has_the_robot_the_world_and_the_plans(logged_run):
 def _assert_tf_chain_matches_fk(log):
     """Composing the logged /tf chain base_link -> tcp gives the FK of the joint state logged at that time."""
     names, times, positions = log.joint_states()
+    static = {t.child_frame_id: t for d in log.messages("/tf_static") for t in d.msg.transforms}
     for decoded in log.messages("/tf", start=3.0, end=6.0):
         frames = {t.child_frame_id: t for t in decoded.msg.transforms}
-        if "tcp" in frames:
+        if "link_6" in frames:
             break
+    frames.update(static)
     q = np.array(positions[times.index(decoded.time)])
     pose, child = np.eye(4), "tcp"
     while child in frames:
