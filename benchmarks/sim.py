@@ -27,6 +27,7 @@ from scipy.spatial.transform import Rotation  # noqa: E402
 from drivers.interfaces import DriverError, JointTrajectory, MotionStatus  # noqa: E402
 from drivers.sim import SimBackend, make_sim  # noqa: E402
 from drivers.sim.m0609_model import VELOCITY_LIMITS  # noqa: E402
+from skills.nodes.geometry import top_down_pose  # noqa: E402  (the skills' own top-down TCP pose)
 from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name  # noqa: E402
 from world_model.robot.tooling import RG2  # noqa: E402
 
@@ -49,16 +50,6 @@ class TopGrasp:
 
     tcp: np.ndarray
     width: float
-
-
-def top_down_pose(position: np.ndarray, yaw: float) -> np.ndarray:
-    """TCP pose pointing straight down with the closing axis at `yaw` in the table plane."""
-    pose = np.eye(4)
-    x = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    z = np.array([0.0, 0.0, -1.0])
-    pose[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    pose[:3, 3] = position
-    return pose
 
 
 def _grid_frame(pose: np.ndarray) -> tuple[float, np.ndarray]:
