@@ -427,7 +427,8 @@ class CollisionScene:
                          max_step: float = math.radians(1.0), linear_step: float = 0.005) -> PathCheck:
         """Check a joint path (piecewise linear through the waypoints) for collisions.
 
-        Sound and coarse to fine, in batches: configurations at most `max_step` apart in every joint are
+        Coarse to fine, in batches, and complete to the sampling resolution (a grazing contact narrower than
+        `max_step` / `linear_step` can pass between two samples): configurations at most `max_step` apart are
         checked exactly; between two of them the interval is certified free when the clearance bounds at its
         ends exceed the farthest any point of the arm can travel (sum over joints of joint motion x reach);
         where they do not (the arm is close to something), it is refined until neighbouring checked
