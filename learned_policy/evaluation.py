@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -11,20 +10,10 @@ import numpy as np
 
 from learned_policy.env import SomaAssemblyEnv
 from learned_policy.masks import PAPER_MASK, MaskConfig
+from world_model.success_rate import wilson_interval
 
 # (occupancy, remaining, current, legal mask) -> action
 Decider = Callable[[int, int, int, np.ndarray], int]
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (valid near 0 and 1, unlike Wald)."""
-    if n <= 0:
-        return 0.0, 1.0
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclass

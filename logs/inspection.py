@@ -17,6 +17,7 @@ from trees.engine.render import render_tree
 from trees.engine.status import Status
 from trees.engine.tree import NodeInfo
 from world_model.failures import FAILURE_KINDS, FailureCategory
+from world_model.success_rate import wilson_interval
 
 
 def _utc(ns: int) -> str:
@@ -211,16 +212,6 @@ def failure_table(paths: Iterable[str | Path]) -> FailureTable:
             cause = f"{failures[-1].category.value}/{failures[-1].kind}" if failures else f"none logged ({outcome})"
             table.ending[cause] = table.ending.get(cause, 0) + 1
     return table
-
-
-def wilson_interval(successes: int, n: int) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion (ERRATA: not the Wald interval)."""
-    from scipy.stats import binomtest
-
-    if n == 0:
-        return (0.0, 1.0)
-    ci = binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
-    return float(ci.low), float(ci.high)
 
 
 def failure_table_text(table: FailureTable) -> str:

@@ -17,6 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from drivers.faults import FAULT_KINDS
+from world_model.success_rate import wilson_interval
+
 # Ablations: name -> run-setting overrides.
 ABLATIONS: dict[str, dict[str, Any]] = {
     "full": {},
@@ -25,24 +28,7 @@ ABLATIONS: dict[str, dict[str, Any]] = {
     "recovery_off": {"recovery": False},
 }
 # One random fault per trial: fault kind -> trigger and parameters (drivers.faults plan entries).
-RANDOM_FAULTS: tuple[str, ...] = (
-    "grasp_slip", "failed_grasp", "camera_blackout", "missed_detection", "swapped_detection", "pose_noise",
-    "ik_error", "driver_error", "arm_timeout", "knocked_piece", "operator_stop",
-)
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (0..1); (0, 1) when n is 0."""
-    if n <= 0:
-        return 0.0, 1.0
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    # At k = 0 or k = n the bound is exactly 0 or 1; the formula leaves rounding error there.
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return lo, hi
+RANDOM_FAULTS: tuple[str, ...] = tuple(FAULT_KINDS)  # one random fault of any kind the drivers inject
 
 
 def random_fault_plan(rng: np.random.Generator) -> list[dict[str, Any]]:
