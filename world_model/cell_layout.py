@@ -26,6 +26,19 @@ class Area:
 
 
 @dataclass(frozen=True, slots=True)
+class Stand:
+    """A fixed block standing on the table: centre (x, y), top size (dx, dy) and height, in metres."""
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+    height: float
+
+    def top_z(self, table_height: float = 0.0) -> float:
+        """Height of the stand's top face above the base frame origin."""
+        return table_height + self.height
+
+
+@dataclass(frozen=True, slots=True)
 class CellLayout:
     """The fixed geometry of the cell: cube size, table, fixture, staging/regrasp areas, workspace box."""
 
@@ -39,6 +52,9 @@ class CellLayout:
     fixture_thickness: float = 0.010
     staging: Area = field(default_factory=lambda: Area(center=(0.30, 0.32), size=(0.36, 0.22)))
     regrasp: Area = field(default_factory=lambda: Area(center=(0.30, -0.30), size=(0.16, 0.16)))
+    # A raised stand in the regrasp area: a piece set down on it with the tool horizontal turns onto another
+    # face while the tilted housing and wrist pass beside the stand, below its top (the table would block them).
+    regrasp_stand: Stand = field(default_factory=lambda: Stand(center=(0.30, -0.30), size=(0.05, 0.05), height=0.08))
     workspace_min: tuple[float, float, float] = (-0.5, -0.5, 0.0)
     workspace_max: tuple[float, float, float] = (0.5, 0.5, 0.8)
 

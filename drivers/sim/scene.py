@@ -123,6 +123,12 @@ def _areas_mjcf(layout: CellLayout, table_z: float) -> str:
         f'<geom name="area_assembly" type="box" pos="{ox + 1.5 * s} {oy + 1.5 * s} {z}" '
         f'size="{1.5 * s} {1.5 * s} 0.0002" rgba="0.80 0.80 0.80 1" contype="0" conaffinity="0"/>'
     )
+    stand = layout.regrasp_stand
+    parts.append(
+        f'<geom name="regrasp_stand" type="box" pos="{stand.center[0]} {stand.center[1]} {table_z + stand.height / 2}" '
+        f'size="{stand.size[0] / 2} {stand.size[1] / 2} {stand.height / 2}" rgba="0.45 0.45 0.50 1" friction="0.7" '
+        f'{_STATIC}/>'
+    )
     h, t = layout.fixture_height, layout.fixture_thickness
     length = 3 * s + t
     parts.append(
