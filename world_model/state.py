@@ -25,6 +25,7 @@ class PieceLocation(enum.Enum):
 
     UNKNOWN = "unknown"  # never seen, or lost
     ON_TABLE = "on_table"
+    ON_STAND = "on_stand"  # set down on the regrasp stand (cell_layout.regrasp_stand) to turn it onto another face
     IN_GRIPPER = "in_gripper"
     PLACED = "placed"
 
