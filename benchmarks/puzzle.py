@@ -106,14 +106,7 @@ def played_states(n: int, rng: random.Random) -> list[tuple[int, int]]:
 
     states = []
     while len(states) < n:
-        occ, rem = 0, 127
-        order = list(range(7))
-        rng.shuffle(order)
-        for piece in order[: rng.randint(1, 6)]:
-            legal = np.flatnonzero(cube_oracle.legal_actions(occ, rem) & (ACTION_PIECE == piece))
-            if len(legal) == 0:
-                break
-            occ, rem = cube_oracle.after(occ, rem, int(rng.choice(legal)))
+        occ, rem = cube_oracle.random_played_state(rng)
         if rem != 127:
             states.append((occ, rem))
     return states

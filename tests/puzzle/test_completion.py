@@ -34,16 +34,7 @@ def truth(occ, rem, buildable):
 
 def played_state(seed):
     """A state reached by placing random legal (buildable) actions of a random piece order."""
-    rng = random.Random(seed)
-    occ, rem = 0, ALL
-    order = list(range(7))
-    rng.shuffle(order)
-    for piece in order[: rng.randint(1, 6)]:
-        legal = np.flatnonzero(cube_oracle.legal_actions(occ, rem) & (ACTION_PIECE == piece))
-        if len(legal) == 0:
-            break
-        occ, rem = cube_oracle.after(occ, rem, int(rng.choice(legal)))
-    return occ, rem
+    return cube_oracle.random_played_state(random.Random(seed))
 
 
 def subset_state(index, subset):

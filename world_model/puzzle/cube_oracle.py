@@ -9,6 +9,8 @@ Answers are memoised per state for the life of the process.
 
 from __future__ import annotations
 
+import random
+
 import numpy as np
 
 from world_model.puzzle.action_space import (
@@ -55,6 +57,20 @@ def legal_actions(occupancy_bits: int, remaining_pieces_mask: int, buildable: bo
 def after(occupancy_bits: int, remaining_pieces_mask: int, action: int) -> tuple[int, int]:
     """The state after taking an action (no legality check)."""
     return occupancy_bits | int(ACTION_BITS[action]), remaining_pieces_mask & ~int(ACTION_PIECE_BIT[action])
+
+
+def random_played_state(rng: random.Random, max_pieces: int = 6) -> tuple[int, int]:
+    """A state reached by placing random legal (buildable) actions for 1..max_pieces pieces of a random order;
+    stops early at a dead end, so the state may be unfinishable (what random play really reaches)."""
+    occ, rem = 0, (1 << len(np.unique(ACTION_PIECE))) - 1
+    order = list(range(len(np.unique(ACTION_PIECE))))
+    rng.shuffle(order)
+    for piece in order[: rng.randint(1, max_pieces)]:
+        legal = np.flatnonzero(legal_actions(occ, rem) & (ACTION_PIECE == piece))
+        if len(legal) == 0:
+            break
+        occ, rem = after(occ, rem, int(rng.choice(legal)))
+    return occ, rem
 
 
 def completable(occupancy_bits: int, remaining_pieces_mask: int, buildable: bool = True) -> bool:
