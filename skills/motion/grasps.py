@@ -58,7 +58,7 @@ def tool_boxes(opening: float) -> np.ndarray:
     """
     t, w, length = RG2.finger_size
     tip = RG2.pad_length / 2.0
-    long_side, short_side = max(RG2.body_size[:2]), min(RG2.body_size[:2])
+    along_closing, across = RG2.body_size[:2]
     tcp = RG2.flange_to_tcp
     half = opening / 2.0
     cam = np.asarray(D435I.mount_offset)
@@ -66,7 +66,7 @@ def tool_boxes(opening: float) -> np.ndarray:
     return np.array([
         [[-half - t, -w / 2, tip - length], [-half, w / 2, tip]],
         [[half, -w / 2, tip - length], [half + t, w / 2, tip]],
-        [[-long_side / 2, -short_side / 2, -tcp], [long_side / 2, short_side / 2, RG2.body_size[2] - tcp]],
+        [[-along_closing / 2, -across / 2, -tcp], [along_closing / 2, across / 2, RG2.body_size[2] - tcp]],
         [[cam[0] - cam_half[0], cam[1] - cam_half[1], cam[2] - tcp - cam_half[2]],
          [cam[0] + cam_half[0], cam[1] + cam_half[1], cam[2] - tcp + cam_half[2]]],
     ])

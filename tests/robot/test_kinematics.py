@@ -57,6 +57,16 @@ def test_tcp_and_fingers_follow_tooling():
     assert f'size="{fs[0]:.3f} {fs[1]:.3f} {fs[2]:.3f}"' in text
 
 
+def test_housing_size_matches_the_urdf_collision_box():
+    # The housing's long side (149 mm) lies along the closing axis x in the URDF; tooling must agree axis by axis.
+    import xml.etree.ElementTree as ET
+
+    link = next(k for k in ET.parse(URDF_PATH).getroot().iter("link") if k.get("name") == "rg2_body")
+    size = tuple(float(v) for v in link.find("collision/geometry/box").get("size").split())
+    np.testing.assert_allclose(RG2.body_size, size, atol=1e-9)
+    assert RG2.body_size[0] > RG2.body_size[1]  # long side along the fingers' motion
+
+
 def test_home_is_solution_space_2():
     assert solution_space(np.deg2rad([0, 0, 90, 0, 90, 0])) == 2
 

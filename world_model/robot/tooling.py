@@ -17,7 +17,8 @@ class RG2Gripper:
     stroke_max: float = 0.110
     force_min: float = 3.0
     force_max: float = 40.0
-    body_size: tuple[float, float, float] = (0.036, 0.149, 0.140)  # x, y, z of the housing above the fingers
+    # Housing above the fingers: 149 mm along the closing axis (x), 36 mm deep (y), 140 mm tall (z), as in the URDF.
+    body_size: tuple[float, float, float] = (0.149, 0.036, 0.140)
     finger_size: tuple[float, float, float] = (0.010, 0.020, 0.045)  # thickness (x), width (y), length (z)
     pad_length: float = 0.020  # z extent of the pad at the fingertip that touches the piece
 
