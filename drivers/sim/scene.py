@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from drivers.sim.calibration_board import calibration_board_mjcf
 from drivers.sim.layouts import PiecePose
 from drivers.sim.m0609_model import arm_actuators_mjcf, arm_mjcf
 from drivers.sim.randomization import DomainParams
@@ -129,6 +130,7 @@ def _areas_mjcf(layout: CellLayout, table_z: float) -> str:
         f'size="{stand.size[0] / 2} {stand.size[1] / 2} {stand.height / 2}" rgba="0.45 0.45 0.50 1" friction="0.7" '
         f'{_STATIC}/>'
     )
+    parts.append(calibration_board_mjcf(layout, table_z))
     h, t = layout.fixture_height, layout.fixture_thickness
     length = 3 * s + t
     parts.append(

@@ -8,26 +8,33 @@ import numpy as np
 from skills.nodes.cell import Cell, PieceObservation, View
 from skills.nodes.geometry import top_down_pose
 from world_model.robot.tooling import RG2
-from world_model.state import PieceEstimate, PieceLocation, PiecesSection
+from world_model.state import MapSection, PieceEstimate, PieceLocation, PiecesSection
 
 
-def view_tcp(cell: Cell, target_xy: tuple[float, float], camera_height: float) -> np.ndarray:
+def camera_mounting(cell: Cell, world_map: MapSection) -> np.ndarray:
+    """The camera optical frame in the flange frame: the run's calibration once installed, else the camera's
+    stored mounting."""
+    return np.asarray(world_map.camera_mounting, dtype=float) if world_map.calibrated else cell.camera.mounting()
+
+
+def view_tcp(cell: Cell, target_xy: tuple[float, float], camera_height: float,
+             mounting: np.ndarray | None = None) -> np.ndarray:
     """A top-down TCP pose whose camera optical centre sits `camera_height` above `target_xy`."""
     tcp = top_down_pose(np.zeros(3), 0.0)
     flange_in_tcp = np.eye(4)
     flange_in_tcp[2, 3] = -RG2.flange_to_tcp
-    camera_in_tcp = flange_in_tcp @ cell.camera.mounting()
+    camera_in_tcp = flange_in_tcp @ (cell.camera.mounting() if mounting is None else mounting)
     offset = tcp[:3, :3] @ camera_in_tcp[:3, 3]
     want = np.array([target_xy[0], target_xy[1], cell.layout.table_height + camera_height])
     tcp[:3, 3] = want - offset
     return tcp
 
 
-def capture_view(cell: Cell) -> View:
-    """One frame with the camera pose from the measured joints and the calibrated mounting."""
+def capture_view(cell: Cell, mounting: np.ndarray | None = None) -> View:
+    """One frame with the camera pose from the measured joints and the mounting (default: the camera's)."""
     frame = cell.camera.capture()
     flange = cell.kin().fk(cell.arm.joint_positions(), "link_6")
-    return View(frame, flange @ cell.camera.mounting(), cell.camera.intrinsics)
+    return View(frame, flange @ (cell.camera.mounting() if mounting is None else mounting), cell.camera.intrinsics)
 
 
 def update_estimates(pieces: PiecesSection, observations: list[PieceObservation], now: float,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from skills.nodes.cell import PieceObservation, View
 from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 
@@ -31,6 +33,52 @@ class CameraObserver:
         return out
 
 
+    def observe_placed(self, views: list[View], letter: str, planned_centres: np.ndarray,
+                       other_centres: np.ndarray) -> PieceObservation | None:
+        """The piece just placed, registered from its planned cube centres (base frame) with the table, the
+        fixture and the other placed pieces masked out; None when too little of it is seen to fit."""
+        from skills.perception.verification import check_placement
+        from skills.perception.views import DepthView
+
+        model = self.models[letter]
+        planned = planned_pose(model.cell_centers(), np.asarray(planned_centres, dtype=float))
+        if planned is None:
+            return None
+        depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
+        try:
+            check = check_placement(depth_views, letter, planned, layout=self.layout, seed=self.seed,
+                                    other_centres=other_centres)
+        except (ValueError, RuntimeError):
+            return None
+        if check.fit.num_points < 30 or check.fit.inlier_fraction < 0.5:
+            return None
+        pose = check.fit.pose
+        centres = pose[:3, :3] @ model.cell_centers().T + pose[:3, 3:4]
+        return PieceObservation(letter, centres.T, check.fit.covariance, self.layout.cube_size)
+
+
+def planned_pose(model_centres: np.ndarray, target_centres: np.ndarray) -> np.ndarray | None:
+    """The model -> base pose whose cube centres fall on `target_centres` (any order; a proper rotation of the
+    24 that maps the cube lattice onto itself), or None when no rotation fits within a quarter cube."""
+    from world_model.puzzle.rotations import ROTATIONS
+
+    centre = target_centres.mean(axis=0)
+    spacing = float(np.min(np.linalg.norm(model_centres[:, None] - model_centres[None], axis=2)
+                           + np.eye(len(model_centres)) * 1e9)) if len(model_centres) > 1 else 0.025
+    best, best_error = None, spacing / 4
+    for rotation in ROTATIONS:
+        r = np.asarray(rotation, dtype=float)
+        moved = model_centres @ r.T + centre
+        error = float(np.max(np.min(np.linalg.norm(moved[:, None] - target_centres[None], axis=2), axis=1)))
+        if error < best_error:
+            best, best_error = r, error
+    if best is None:
+        return None
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = best, centre
+    return pose
+
+
 def _intrinsics(view: View):
     intrinsics = getattr(view, "intrinsics", None)
     if intrinsics is None:
@@ -40,4 +88,4 @@ def _intrinsics(view: View):
     return intrinsics
 
 
-__all__ = ["CameraObserver"]
+__all__ = ["CameraObserver", "planned_pose"]

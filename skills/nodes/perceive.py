@@ -3,6 +3,7 @@ check the placed piece) and CalibrateHandEye (install the camera extrinsics)."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -19,10 +20,11 @@ from skills.nodes.base import (
     report,
 )
 from skills.nodes.geometry import assembly_point
-from skills.nodes.look import capture_view, update_estimates, view_tcp
+from skills.nodes.look import camera_mounting, capture_view, update_estimates, view_tcp
 from skills.nodes.steps import Step, StepFailure, StepRunner
-from trees.engine import Param, Port, StatefulAction, Status, SyncAction, register_node
+from trees.engine import Param, Port, StatefulAction, Status, register_node
 from world_model.puzzle.pieces import PIECE_LETTERS
+from world_model.robot.tooling import RG2
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
@@ -35,7 +37,7 @@ class _Look(StatefulAction):
 
     def _go_to(self, target: tuple[float, float]) -> None:
         cell = cell_of(self)
-        tcp = view_tcp(cell, target, cell.motion.view_height)
+        tcp = view_tcp(cell, target, cell.motion.view_height, camera_mounting(cell, self.read("map")))
         steps = [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)]
         self.runner = StepRunner(cell, steps, self.clock.now())
 
@@ -52,7 +54,7 @@ class _Look(StatefulAction):
             report(self, outcome.code, outcome.message)
             return FAILURE
         self.read("plan").trajectory_length += self.runner.tcp_travel
-        self.views.append(capture_view(cell_of(self)))
+        self.views.append(capture_view(cell_of(self), camera_mounting(cell_of(self), self.read("map"))))
         following = self.next_target()
         if following is not None:
             self._go_to(following)
@@ -150,14 +152,19 @@ class Verify(_Look):
         if not assembly.placed:
             return SUCCESS
         last = assembly.placed[-1]
+        table_z = self.read("map").table_z
+        expected = np.array([assembly_point(cell.layout, c, table_z) for c in last.cells])
+        others = [assembly_point(cell.layout, c, table_z) for p in assembly.placed[:-1] for c in p.cells]
+        observe_placed = getattr(cell.observer, "observe_placed", None)
         try:
-            observations = cell.observer.observe(views, (last.letter,))
+            if observe_placed is not None:
+                # The assembly is one connected blob: fit the placed piece where the plan put it, not by search.
+                obs = observe_placed(views, last.letter, expected, np.array(others).reshape(-1, 3))
+            else:
+                obs = next((o for o in cell.observer.observe(views, (last.letter,)) if o.letter == last.letter), None)
         except RuntimeError as exc:
             report(self, "camera_no_data", f"verification failed: {exc}", last.letter)
             return FAILURE
-        table_z = self.read("map").table_z
-        expected = np.array([assembly_point(cell.layout, c, table_z) for c in last.cells])
-        obs = next((o for o in observations if o.letter == last.letter), None)
         if obs is None:
             report(self, "misplaced", f"piece {last.letter} is not seen in the assembly", last.letter)
             return FAILURE
@@ -169,17 +176,47 @@ class Verify(_Look):
         return SUCCESS
 
 
+# Where the calibration chessboard lies (m, base frame: the centre of its inner-corner grid). The simulator's
+# board (drivers/sim/calibration_board.py) is there; a real cell sets the node's board_x / board_y.
+BOARD_CENTER = (0.05, -0.36)
+
+
 @register_node
-class CalibrateHandEye(SyncAction):
-    """Installs the camera extrinsics: from a calibration file when given, else the camera's stored mounting."""
+class CalibrateHandEye(StatefulAction):
+    """Installs the camera extrinsics. mode `auto`: from `file` when given, else the camera's stored mounting.
+    mode `calibrate`: drives the arm through `poses` views of the chessboard, calibrates the intrinsics
+    (cv2.calibrateCamera) and the mounting (cv2.calibrateHandEye, Tsai-Lenz, refined on the reprojection
+    error), checks the result and writes it to `file` when given."""
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
-        Param("file", str, "", doc="calibration YAML written by skills.perception.calibration"),
+        Param("file", str, "", doc="calibration YAML (read in auto mode, written in calibrate mode)"),
+        Param("mode", str, "auto", doc="auto: file or stored mounting; calibrate: drive the chessboard poses",
+              choices=("auto", "calibrate")),
+        Param("poses", int, 12, doc="chessboard views to use (calibrate mode)"),
+        Param("board_x", float, BOARD_CENTER[0], unit="m", doc="chessboard centre x in the base frame"),
+        Param("board_y", float, BOARD_CENTER[1], unit="m", doc="chessboard centre y in the base frame"),
+        Param("distance", float, 0.40, unit="m", doc="camera distance from the board centre"),
+        Param("max_reprojection", float, 1.0, unit="px", doc="largest corner reprojection RMS accepted"),
     )
-    PORTS: ClassVar[tuple[Port, ...]] = (CELL, MAP_IO, FAILURES_IO)
+    PORTS: ClassVar[tuple[Port, ...]] = (CELL, MAP_IO, PLAN_IO, FAILURES_IO)
 
-    def execute(self) -> Status:
-        """Write world.map.camera_mounting and mark it calibrated."""
+    def on_start(self) -> Status:
+        """Install the mounting at once (auto), or start driving the calibration poses."""
+        self.result = None
+        self.summary = ""
+        if self.params["mode"] == "auto":
+            return self._install_known()
+        from skills.perception.calibration import arc_camera_poses
+
+        cell = cell_of(self)
+        board = (self.params["board_x"], self.params["board_y"], cell.layout.table_height)
+        spares = 4  # a view the arm cannot reach or where the board is not found is replaced by a spare
+        self.targets = arc_camera_poses(board, self.params["poses"] + spares, self.params["distance"])
+        self.samples: list = []
+        self.images: list = []
+        return self._next_view()
+
+    def _install_known(self) -> Status:
         cell, world_map = cell_of(self), self.read("map")
         if self.params["file"]:
             from skills.perception.calibration import CalibrationFileError, load_calibration
@@ -194,6 +231,80 @@ class CalibrateHandEye(SyncAction):
             world_map.camera_mounting = cell.camera.mounting()
         world_map.calibrated = True
         return SUCCESS
+
+    def _next_view(self) -> Status:
+        cell = cell_of(self)
+        while self.targets and len(self.samples) < self.params["poses"]:
+            camera = self.targets.pop(0)
+            flange = camera @ np.linalg.inv(cell.camera.mounting())
+            tcp = flange.copy()
+            tcp[:3, 3] += flange[:3, 2] * RG2.flange_to_tcp
+            steps = [Step("to_board_view", "joint", tcp=tcp, any_closing_direction=False),
+                     Step("settle", "dwell", seconds=0.1)]
+            self.runner = StepRunner(cell, steps, self.clock.now())
+            return self.on_running()
+        return self._solve()
+
+    def on_running(self) -> Status:
+        """Follow the current view's motion; capture at its end and go on."""
+        outcome = self.runner.poll(self.clock.now())
+        if outcome == "running":
+            return RUNNING
+        if isinstance(outcome, StepFailure):
+            if outcome.code in ("no_ik", "singular"):
+                return self._next_view()  # a spare view replaces one the arm cannot reach
+            report(self, outcome.code, outcome.message)
+            return FAILURE
+        from skills.perception.calibration import BoardObservation, find_chessboard
+
+        cell = cell_of(self)
+        self.read("plan").trajectory_length += self.runner.tcp_travel
+        frame = cell.camera.capture()
+        corners = find_chessboard(frame.rgb)
+        if corners is not None:
+            flange = cell.kin().fk(cell.arm.joint_positions(), "link_6")
+            self.samples.append(BoardObservation(flange, corners))
+        return self._next_view()
+
+    def _solve(self) -> Status:
+        from skills.perception.calibration import (
+            CameraCalibration,
+            calibrate_intrinsics_pinhole,
+            save_calibration,
+            solve_hand_eye,
+        )
+
+        cell, world_map = cell_of(self), self.read("map")
+        if len(self.samples) < max(3, self.params["poses"] - 2):
+            report(self, "camera_no_data", f"calibration: the chessboard was found in {len(self.samples)} views, "
+                                           f"need at least {max(3, self.params['poses'] - 2)}")
+            return FAILURE
+        size = (cell.camera.intrinsics.width, cell.camera.intrinsics.height)
+        intrinsics = calibrate_intrinsics_pinhole([s.corners for s in self.samples], size)
+        # The mounting is solved with the driver's intrinsics, which the depth pipeline uses too; the calibrated
+        # intrinsics are checked against them and saved.
+        result = solve_hand_eye(self.samples, cell.camera.intrinsics)
+        self.result = result
+        hand_eye = result.calibration
+        self.summary = (f"hand-eye from {hand_eye.num_poses} views: board spread {1000 * hand_eye.board_position_spread:.2f} mm "
+                        f"/ {np.degrees(hand_eye.board_rotation_spread):.3f} deg, reprojection {result.reprojection_rms:.2f} px; "
+                        f"intrinsics RMS {intrinsics.rms:.2f} px, fx {intrinsics.intrinsics.fx:.1f} fy {intrinsics.intrinsics.fy:.1f}")
+        if not result.acceptable(self.params["max_reprojection"], min_poses=max(3, self.params["poses"] - 2)):
+            report(self, "pose_uncertain", f"calibration rejected: {self.summary}")
+            return FAILURE
+        world_map.camera_mounting = hand_eye.camera_to_flange.copy()
+        world_map.calibrated = True
+        if self.params["file"]:
+            Path(self.params["file"]).parent.mkdir(parents=True, exist_ok=True)
+            save_calibration(self.params["file"], CameraCalibration(
+                intrinsics.intrinsics, intrinsics.distortion, hand_eye.camera_to_flange, intrinsics.rms, hand_eye.method))
+        return SUCCESS
+
+    def on_halted(self) -> None:
+        """Stop the arm."""
+        runner = getattr(self, "runner", None)
+        if runner is not None:
+            runner.halt()
 
 
 __all__ = ["CalibrateHandEye", "Perceive", "Verify"]

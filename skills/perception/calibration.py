@@ -11,8 +11,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 import yaml
+from scipy.optimize import least_squares
 
-from skills.perception.rigid import invert, make_transform, orthonormalize, rotation_angle
+from skills.perception.rigid import (
+    from_rotvec,
+    invert,
+    make_transform,
+    orthonormalize,
+    rotation_angle,
+    rotvec,
+)
 from world_model.robot.tooling import CameraIntrinsics
 
 PATTERN = (9, 6)  # inner corners per row, per column
@@ -190,6 +198,143 @@ def hand_eye_from_images(
             flanges.append(flange)
             boards.append(board_pose(corners, intrinsics, distortion))
     return calibrate_hand_eye(flanges, boards, method)
+
+
+def calibrate_intrinsics_pinhole(
+    corner_sets: Sequence[np.ndarray], image_size: tuple[int, int],
+    pattern: tuple[int, int] = PATTERN, square: float = SQUARE_SIZE,
+) -> IntrinsicsCalibration:
+    """Intrinsics with radial k1, k2 only (no tangential, no k3): views that all show the board in one part of
+    the image leave the full distortion model unconstrained (k3 ran to +-7 on the simulator's views)."""
+    if len(corner_sets) < 3:
+        raise ValueError(f"intrinsics calibration needs at least 3 chessboard views, got {len(corner_sets)}")
+    objects = [board_points(pattern, square)] * len(corner_sets)
+    images = [c.reshape(-1, 1, 2).astype(np.float32) for c in corner_sets]
+    flags = cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3
+    rms, matrix, distortion, _, _ = cv2.calibrateCamera(objects, images, image_size, None, None, flags=flags)
+    intrinsics = CameraIntrinsics(
+        image_size[0], image_size[1], float(matrix[0, 0]), float(matrix[1, 1]), float(matrix[0, 2]),
+        float(matrix[1, 2]),
+    )
+    return IntrinsicsCalibration(intrinsics, distortion.ravel(), float(rms))
+
+
+@dataclass(frozen=True)
+class BoardObservation:
+    """One hand-eye sample: the flange pose the arm reported (FK of its measured joints) and the board's
+    detected inner corners (N, 2 pixels) in the image taken there."""
+
+    flange_to_base: np.ndarray
+    corners: np.ndarray
+
+
+@dataclass(frozen=True)
+class HandEyeResult:
+    """The calibration a mission checks: Tsai-Lenz's mounting refined on the reprojection error of every
+    corner, the board's pose in the base frame, the corner reprojection RMS (px), and which samples were
+    kept (the others disagreed with the rest)."""
+
+    calibration: HandEyeCalibration
+    tsai: HandEyeCalibration
+    board_to_base: np.ndarray
+    reprojection_rms: float
+    kept: tuple[int, ...]
+
+    def acceptable(self, max_reprojection: float = 1.0, min_poses: int = 10) -> bool:
+        """Consistent board poses, small reprojection error, enough samples."""
+        return self.calibration.acceptable(min_poses=min_poses) and self.reprojection_rms <= max_reprojection
+
+
+def _project(points_camera: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
+    return np.column_stack([intrinsics.fx * points_camera[:, 0] / points_camera[:, 2] + intrinsics.cx,
+                            intrinsics.fy * points_camera[:, 1] / points_camera[:, 2] + intrinsics.cy])
+
+
+def _reprojection_residuals(params: np.ndarray, samples: Sequence[BoardObservation], intrinsics: CameraIntrinsics,
+                            grid: np.ndarray) -> np.ndarray:
+    mounting = make_transform(from_rotvec(params[:3]), params[3:6])
+    board = make_transform(from_rotvec(params[6:9]), params[9:12])
+    out = []
+    for sample in samples:
+        board_in_camera = invert(sample.flange_to_base @ mounting) @ board
+        points = grid @ board_in_camera[:3, :3].T + board_in_camera[:3, 3]
+        out.append((_project(points, intrinsics) - sample.corners).ravel())
+    return np.concatenate(out)
+
+
+def solve_hand_eye(
+    samples: Sequence[BoardObservation], intrinsics: CameraIntrinsics, distortion: np.ndarray | None = None,
+    method: str = "tsai", outlier_position: float = 0.005, outlier_rotation: float = np.radians(2.0),
+) -> HandEyeResult:
+    """Hand-eye calibration from flange poses and board corners: cv2.calibrateHandEye (Tsai-Lenz by default)
+    on the PnP board poses; samples whose board lands farther than the outlier bounds from the others' median
+    are dropped (a corner order flipped by glare, a board half hidden); then mounting and board pose are
+    refined together on the reprojection error of every corner (scipy least squares), which the PnP
+    poses' depth errors do not limit."""
+    if distortion is not None and np.any(np.abs(distortion) > 0):
+        samples = [BoardObservation(s.flange_to_base, cv2.undistortPoints(
+            s.corners.reshape(-1, 1, 2).astype(np.float64), camera_matrix(intrinsics), distortion,
+            P=camera_matrix(intrinsics)).reshape(-1, 2)) for s in samples]
+    boards = [board_pose(s.corners, intrinsics) for s in samples]
+    flanges = [s.flange_to_base for s in samples]
+    first = calibrate_hand_eye(flanges, boards, method)
+    in_base = [f @ first.camera_to_flange @ b for f, b in zip(flanges, boards, strict=True)]
+    centre = np.median([b[:3, 3] for b in in_base], axis=0)
+    mean_rotation = orthonormalize(sum(b[:3, :3] for b in in_base))
+    kept = [k for k, b in enumerate(in_base)
+            if np.linalg.norm(b[:3, 3] - centre) <= outlier_position
+            and rotation_angle(mean_rotation.T @ b[:3, :3]) <= outlier_rotation]
+    tsai = calibrate_hand_eye([flanges[k] for k in kept], [boards[k] for k in kept], method) \
+        if len(kept) >= 3 and len(kept) < len(samples) else first
+    kept_samples = [samples[k] for k in kept] if len(kept) >= 3 else list(samples)
+    board0 = np.mean([f @ tsai.camera_to_flange @ b for f, b in zip(flanges, boards, strict=True)], axis=0)
+    board0 = make_transform(orthonormalize(board0[:3, :3]), board0[:3, 3])
+    grid = board_points().astype(float)
+    start = np.concatenate([rotvec(tsai.camera_to_flange[:3, :3]), tsai.camera_to_flange[:3, 3],
+                            rotvec(board0[:3, :3]), board0[:3, 3]])
+    fit = least_squares(_reprojection_residuals, start, args=(kept_samples, intrinsics, grid), method="lm")
+    mounting = make_transform(from_rotvec(fit.x[:3]), fit.x[3:6])
+    board = make_transform(from_rotvec(fit.x[6:9]), fit.x[9:12])
+    rms = float(np.sqrt(np.mean(fit.fun.reshape(-1, 2) ** 2) * 2))
+    refined = calibrate_spread(mounting, [s.flange_to_base for s in kept_samples],
+                               [board_pose(s.corners, intrinsics) for s in kept_samples], method + "+reprojection")
+    return HandEyeResult(refined, tsai, board, rms, tuple(kept))
+
+
+def calibrate_spread(camera_to_flange: np.ndarray, flange_to_base: Sequence[np.ndarray],
+                     board_to_camera: Sequence[np.ndarray], method: str) -> HandEyeCalibration:
+    """A HandEyeCalibration for a given mounting: the spread of the board's base-frame pose over the samples."""
+    boards = [f @ camera_to_flange @ b for f, b in zip(flange_to_base, board_to_camera, strict=True)]
+    positions = np.array([b[:3, 3] for b in boards])
+    position_spread = float(np.sqrt(np.mean(np.sum((positions - positions.mean(axis=0)) ** 2, axis=1))))
+    mean_rotation = orthonormalize(sum(b[:3, :3] for b in boards))
+    rotation_spread = float(np.sqrt(np.mean([rotation_angle(mean_rotation.T @ b[:3, :3]) ** 2 for b in boards])))
+    return HandEyeCalibration(camera_to_flange, method, position_spread, rotation_spread, len(boards))
+
+
+def arc_camera_poses(
+    target, count: int = 12, distance: float = 0.40, tilts: Sequence[float] = (np.radians(25.0), np.radians(15.0)),
+    azimuth_span: tuple[float, float] = (np.radians(90.0), np.radians(270.0)), roll: float = np.radians(20.0),
+) -> list[np.ndarray]:
+    """`count` optical-frame poses (base frame) `distance` from `target` on an arc of azimuths (base-frame
+    angles of the eye's horizontal offset), alternating tilts from the vertical and varied roll about the
+    viewing axis, as Tsai-Lenz needs rotations about distinct axes. The arc keeps the eye between the robot
+    and a board beside it: from the far side the camera looks back at the arm and the forearm hides the board."""
+    target = np.asarray(target, dtype=float)
+    poses = []
+    for k in range(count):
+        azimuth = azimuth_span[0] + (azimuth_span[1] - azimuth_span[0]) * k / max(count - 1, 1)
+        tilt = tilts[k % len(tilts)]
+        side = np.array([np.cos(azimuth), np.sin(azimuth), 0.0])
+        eye = target + distance * (np.cos(tilt) * np.array([0.0, 0.0, 1.0]) + np.sin(tilt) * side)
+        z = (target - eye) / distance
+        hint = np.array([-np.sin(azimuth), np.cos(azimuth), 0.0])
+        x0 = hint - (hint @ z) * z
+        x0 /= np.linalg.norm(x0)
+        angle = roll * np.sin(2.5 * k)
+        x = np.cos(angle) * x0 + np.sin(angle) * np.cross(z, x0)
+        poses.append(make_transform(np.column_stack([x, np.cross(z, x), z]), eye))
+    return poses
 
 
 def calibration_camera_poses(

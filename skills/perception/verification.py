@@ -161,11 +161,12 @@ def check_placement(
     views: Sequence[DepthView], letter: str, planned_pose: np.ndarray, other_cells: Iterable[Cell] = (),
     layout: CellLayout = DEFAULT_LAYOUT, frame: np.ndarray | None = None,
     registration: RegistrationSettings | None = None, search_margin: float = 0.012, max_points: int = 1500,
-    seed: int = 0,
+    seed: int = 0, other_centres: np.ndarray | None = None,
 ) -> PlacementCheck:
     """Register the placed piece's model, starting from its planned pose, to the points near its planned cubes
     (within `search_margin`, so a slipped piece is still found), leaving out the table, the fixture and the
-    surfaces of the pieces already in `other_cells` (figure cells), and compare the result with the plan."""
+    surfaces of the pieces already in `other_cells` (figure cells) or at `other_centres` (base-frame cube
+    centres, for an assembly whose cells are spaced wider than a cube), and compare the result with the plan."""
     model = piece_model(letter, layout.cube_size)
     s = layout.cube_size
     frame = figure_frame(views, layout) if frame is None else frame
@@ -180,6 +181,9 @@ def check_placement(
     for cell in other_cells:
         centre = (np.asarray(cell, dtype=float) + 0.5) * s
         keep &= ~np.all(np.abs(in_figure - centre) <= s / 2 + 0.0015, axis=1)
+    if other_centres is not None and len(other_centres):
+        for centre in np.asarray(other_centres, dtype=float):
+            keep &= ~np.all(np.abs(points - centre) <= s / 2 + 0.0015, axis=1)
     selected = points[keep]
     if len(selected) > max_points:
         selected = selected[np.random.default_rng(seed).choice(len(selected), max_points, replace=False)]
