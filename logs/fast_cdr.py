@@ -1,91 +1,128 @@
-"""Fast CDR encoders for the two high-rate channels (/joint_states, /tf), byte-identical to mcap-ros2-support's.
+"""CDR encoders for the two per-tick channels (/joint_states, /tf), byte-identical to mcap-ros2-support's.
 
-mcap-ros2-support's generic encoder interprets the schema field by field (about 55 us for a 6-joint
-JointState and 225 us for a 6-frame TFMessage), which made these two channels most of the logger's cost. The
-layouts below are fixed by the ROS 2 definitions; tests compare every byte with the library's encoder.
-Every other type goes through the library.
+Kept on purpose instead of a library encoder (reviewed, session 2): measured on the make-run cube assembly,
+mcap-ros2-support's interpreting encoder costs 25 us per JointState and 150 us per 9-frame TFMessage (~2 % of
+that run's wall time), and rosbags' public `serialize_cdr` costs ~0.55 s per run to parse and generate code
+for the run's types (~5 %), either of which alone uses the whole <= 5 % logging budget.
+
+A layout (the joint names, the frame names) is fixed for a whole run, so its constant bytes (lengths, names,
+padding) are worked out once and cached; each message is then one `struct.pack` of the stamp and the numbers.
+Tests compare every byte with the library's encoder. Every other type goes through the library.
 """
 
 from __future__ import annotations
 
+import functools
 import struct
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 # CDR little-endian encapsulation header; alignment counts from the byte after it.
 _HEADER = b"\x00\x01\x00\x00"
 _U32 = struct.Struct("<I")
-_TIME = struct.Struct("<iI")
-_TRANSFORM = struct.Struct("<7d")
 
 
-class _Buffer:
-    """A growing CDR payload with the alignment rule of CDR (relative to the end of the header)."""
-
-    __slots__ = ("data",)
+class _Layout:
+    """Builds a struct format while tracking the CDR offset, so every padding byte is known in advance: runs of
+    constant bytes become one `s` field (a blob), the numbers of each message become number fields."""
 
     def __init__(self) -> None:
-        self.data = bytearray(_HEADER)
+        self.fmt = ["<"]
+        self.blobs: list[bytes] = []
+        self._pending: list[bytes] = [_HEADER]
+        self.offset = 0  # bytes after the encapsulation header, which is what CDR aligns to
+
+    def const(self, data: bytes) -> None:
+        self._pending.append(data)
+        self.offset += len(data)
 
     def align(self, size: int) -> None:
-        pad = -(len(self.data) - 4) % size
-        if pad:
-            self.data += b"\0" * pad
+        self.const(b"\0" * (-self.offset % size))
 
     def u32(self, value: int) -> None:
         self.align(4)
-        self.data += _U32.pack(value)
+        self.const(_U32.pack(value))
 
     def string(self, text: str) -> None:
         raw = text.encode("utf-8")
         self.u32(len(raw) + 1)
-        self.data += raw
-        self.data += b"\0"
+        self.const(raw + b"\0")
 
-    def time(self, stamp: dict[str, int]) -> None:
-        self.align(4)
-        self.data += _TIME.pack(stamp["sec"], stamp["nanosec"])
+    def numbers(self, code: str, size: int, count: int = 1) -> None:
+        """`count` numbers of struct type `code` (`size` bytes each, aligned to `size`), packed per message."""
+        self.align(size)
+        self._close_blob()
+        self.fmt.append(f"{count}{code}")
+        self.offset += size * count
 
-    def f64_array(self, values: Sequence[float]) -> None:
-        self.u32(len(values))
-        if values:
-            self.align(8)
-            self.data += struct.pack(f"<{len(values)}d", *values)
+    def _close_blob(self) -> None:
+        blob = b"".join(self._pending)
+        self._pending = []
+        if blob:
+            self.fmt.append(f"{len(blob)}s")
+            self.blobs.append(blob)
+
+    def finish(self) -> tuple[struct.Struct, tuple[bytes, ...]]:
+        self._close_blob()
+        return struct.Struct("".join(self.fmt)), tuple(self.blobs)
 
 
-def encode_joint_state(msg: dict[str, Any]) -> bytes:
-    """sensor_msgs/msg/JointState as built by `ros_messages.joint_state`."""
-    buf = _Buffer()
-    header = msg["header"]
-    buf.time(header["stamp"])
-    buf.string(header["frame_id"])
-    names = msg["name"]
-    buf.u32(len(names))
+@functools.lru_cache(maxsize=64)
+def _joint_state_layout(frame_id: str, names: tuple[str, ...], n_pos: int, n_vel: int, n_eff: int
+                        ) -> tuple[struct.Struct, tuple[bytes, ...]]:
+    layout = _Layout()
+    layout.numbers("i", 4)  # stamp.sec
+    layout.numbers("I", 4)  # stamp.nanosec
+    layout.string(frame_id)
+    layout.u32(len(names))
     for name in names:
-        buf.string(name)
-    buf.f64_array(msg["position"])
-    buf.f64_array(msg["velocity"])
-    buf.f64_array(msg["effort"])
-    return bytes(buf.data)
+        layout.string(name)
+    for count in (n_pos, n_vel, n_eff):
+        layout.u32(count)
+        if count:
+            layout.numbers("d", 8, count)
+    return layout.finish()
 
 
-def encode_tf_message(msg: dict[str, Any]) -> bytes:
-    """tf2_msgs/msg/TFMessage as built by `ros_messages.tf_message`."""
-    buf = _Buffer()
-    transforms = msg["transforms"]
-    buf.u32(len(transforms))
-    for t in transforms:
-        header = t["header"]
-        buf.time(header["stamp"])
-        buf.string(header["frame_id"])
-        buf.string(t["child_frame_id"])
-        tr, rot = t["transform"]["translation"], t["transform"]["rotation"]
-        buf.align(8)
-        buf.data += _TRANSFORM.pack(tr["x"], tr["y"], tr["z"], rot["x"], rot["y"], rot["z"], rot["w"])
-    return bytes(buf.data)
+def encode_joint_state(ns: int, names: Sequence[str], positions: Sequence[float],
+                       velocities: Sequence[float] = (), efforts: Sequence[float] = (), frame_id: str = "") -> bytes:
+    """sensor_msgs/msg/JointState with the header stamp `ns` (integer nanoseconds)."""
+    pos, vel, eff = list(positions), list(velocities), list(efforts)
+    struct_, blobs = _joint_state_layout(frame_id, tuple(names), len(pos), len(vel), len(eff))
+    # The blobs sit between number groups: [hdr] sec nsec [frame, names, len] pos [len] vel [len] eff
+    args: list = [blobs[0], ns // 1_000_000_000, ns % 1_000_000_000]
+    groups = [g for g in (pos, vel, eff) if g]
+    for blob, group in zip(blobs[1:], groups, strict=False):
+        args.append(blob)
+        args.extend(group)
+    if len(blobs) > len(groups) + 1:  # an empty array at the end leaves its length as a trailing blob
+        args.append(blobs[-1])
+    return struct_.pack(*args)
 
 
-FAST_ENCODERS: dict[str, Callable[[dict[str, Any]], bytes]] = {
-    "sensor_msgs/msg/JointState": encode_joint_state,
-    "tf2_msgs/msg/TFMessage": encode_tf_message,
-}
+@functools.lru_cache(maxsize=64)
+def _tf_layout(parents: tuple[str, ...], children: tuple[str, ...]) -> tuple[struct.Struct, tuple[bytes, ...]]:
+    layout = _Layout()
+    layout.u32(len(parents))
+    for parent, child in zip(parents, children, strict=True):
+        layout.numbers("i", 4)  # header.stamp.sec
+        layout.numbers("I", 4)  # header.stamp.nanosec
+        layout.string(parent)
+        layout.string(child)
+        layout.numbers("d", 8, 7)  # translation x y z, rotation x y z w
+    return layout.finish()
+
+
+def encode_tf_message(ns: int, parents: Sequence[str], children: Sequence[str],
+                      values: Sequence[Sequence[float]]) -> bytes:
+    """tf2_msgs/msg/TFMessage: frame i is `children[i]` in `parents[i]`, `values[i]` = (x, y, z, qx, qy, qz, qw)
+    in m, all stamped `ns` (integer nanoseconds)."""
+    struct_, blobs = _tf_layout(tuple(parents), tuple(children))
+    sec, nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    # Blobs: [header + count], then per frame [names + padding]; the stamp follows the count / previous frame.
+    args: list = [blobs[0]]
+    for blob, row in zip(blobs[1:], values, strict=True):
+        args.append(sec)
+        args.append(nanosec)
+        args.append(blob)
+        args.extend(row)
+    return struct_.pack(*args)

@@ -36,6 +36,16 @@ class Transform:
     rotation: Quat = IDENTITY_QUAT
 
 
+@dataclass(frozen=True, slots=True, eq=False)
+class FrameSet:
+    """Many frames of one /tf message: `children[i]` in `parents[i]`, row i of `values` = x, y, z (m), qx, qy,
+    qz, qw. The per-tick robot frames come this way, as one array instead of one record per frame."""
+
+    parents: tuple[str, ...]
+    children: tuple[str, ...]
+    values: Any  # N x 7, an array or nested sequences
+
+
 @dataclass(frozen=True, slots=True)
 class TreeNodeInfo:
     """One node of a tree: engine id, parent id (None for the root), name, path, type, kind and parameters."""

@@ -2,9 +2,9 @@
 model and the drivers.
 
 The runner opens it with `open_run_log(path, mission_name)` as a context manager and hands it to whatever
-emits events; nothing else imports it. Chunks are closed and flushed at least every `flush_period` (wall clock
-or log time, whichever comes first, plus a background timer for quiet spells), so a killed process loses at
-most about that much; leaving the `with` block normally, by an exception or by Ctrl-C finishes the file.
+emits events; nothing else imports it. Chunks are closed and flushed at least every `flush_period` of wall clock
+(on the next write, or by a background timer in quiet spells), so a killed process loses at most about the
+last that much of wall time; leaving the `with` block normally, by an exception or by Ctrl-C finishes the file.
 Times passed in are the run's clock seconds; the log stamps them as wall-clock epoch nanoseconds of the run's
 start plus the clock's offset, so ROS tools show real dates and `soma logs` shows seconds since the start.
 """
@@ -25,14 +25,15 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
-# mcap-ros2-support's public Writer cannot give channels metadata (QoS for latched topics) nor close a chunk
-# on demand, so we drive mcap's own Writer and borrow only its CDR encoder factory.
+# Reviewed (session 2): mcap-ros2-support's public Writer cannot give channels metadata (QoS for latched topics)
+# nor close a chunk on demand, and rosbags' public serializers cost ~0.55 s per run to set up (5 % of the make-run
+# run), so we drive mcap's own Writer and borrow mcap-ros2-support's encoder factory (0.04 s for all our types).
 from mcap_ros2._dynamic import serialize_dynamic
 
 from logs import ros_messages as rm
 from logs import topics as tp
-from logs.fast_cdr import FAST_ENCODERS
-from logs.records import GraspPlanRecord, PlacementDecision, Transform, TreeNodeInfo, WorldSnapshot
+from logs.fast_cdr import encode_joint_state, encode_tf_message
+from logs.records import FrameSet, GraspPlanRecord, PlacementDecision, Transform, TreeNodeInfo, WorldSnapshot
 from logs.schemas import ros2_type_name, schema_text
 from logs.topics import LOG_FORMAT_VERSION, OUTCOME_METADATA, RUN_METADATA
 from trees.engine.events import StatusChange, TickEvent
@@ -69,7 +70,7 @@ class LogConfig:
     image_format: str = "jpeg"  # jpeg or png (CompressedImage), or raw (Image rgb8)
     jpeg_quality: int = 85
     log_ticks: bool = True
-    flush_period: float = 0.5  # s; bounds what a killed process loses
+    flush_period: float = 0.5  # s of wall clock; bounds what a killed process loses
     chunk_size: int = 256 * 1024  # bytes before a chunk closes on its own
     compression: str = "zstd"  # zstd, lz4 or none
     base_frame: str = "base_link"
@@ -130,7 +131,7 @@ class RunLogger:
                                 compression=_compression(self.config.compression))
         self._mcap.start(profile="ros2", library=f"soma-bt logs/{LOG_FORMAT_VERSION}")
         self._schemas: dict[str, int] = {}
-        self._channels: dict[str, tuple[int, Callable[[Any], bytes]]] = {}
+        self._channels: dict[str, int] = {}
         self._encoders: dict[str, Callable[[Any], bytes]] = {}
         self._last_emit: dict[str, float] = {}
         self._last_time = self._clock_start
@@ -141,7 +142,6 @@ class RunLogger:
         self._finished = False
         self._dirty = False
         self._last_flush_wall = time.monotonic()
-        self._last_flush_time = self._clock_start
         self._mcap.add_metadata(RUN_METADATA, {
             "mission": mission,
             "start_ns": str(self._start_ns),
@@ -213,9 +213,10 @@ class RunLogger:
                     ns, self.config.base_frame, snapshot.placed, self.layout.cube_size,
                     self.layout.assembly_origin), ns)
             if snapshot.pieces and (last is None or last.pieces != snapshot.pieces):
-                frames = [Transform(self.config.base_frame, f"piece_{p.piece}", p.pose.position, p.pose.orientation)
-                          for p in snapshot.pieces]
-                self._write(tp.TF, time_s, rm.tf_message(ns, frames), ns)
+                pieces = snapshot.pieces
+                self._add(tp.TF, time_s, encode_tf_message(
+                    ns, [self.config.base_frame] * len(pieces), [f"piece_{p.piece}" for p in pieces],
+                    [(*p.pose.position, *p.pose.orientation) for p in pieces]), ns)
             return True
 
     def log_placement(self, time_s: float, decision: PlacementDecision) -> None:
@@ -247,15 +248,26 @@ class RunLogger:
         if not self._due("joints", time_s, self.config.joint_states_hz):
             return False
         ns = self._ns(time_s)
-        self._write(tp.JOINT_STATES, time_s, rm.joint_state(ns, names, positions, velocities, efforts), ns)
+        data = encode_joint_state(ns, names, _floats(positions), _floats(velocities), _floats(efforts))
+        self._add(tp.JOINT_STATES, time_s, data, ns)
         return True
 
-    def log_transforms(self, time_s: float, transforms: Sequence[Transform], static: bool = False) -> bool:
-        """Frames on /tf (throttled to `tf_hz`) or, with static=True, on the latched /tf_static (always)."""
+    def log_transforms(self, time_s: float, transforms: FrameSet | Sequence[Transform] | Callable[[], Any],
+                       static: bool = False) -> bool:
+        """Frames on /tf (throttled to `tf_hz`) or, with static=True, on the latched /tf_static (always).
+        `transforms` is a FrameSet, Transform records, or a callable giving either, called only when the
+        message is due (so a caller's forward kinematics runs only for frames that are written)."""
         if not static and not self._due("tf", time_s, self.config.tf_hz):
             return False
+        frames = transforms() if callable(transforms) else transforms
         ns = self._ns(time_s)
-        self._write(tp.TF_STATIC if static else tp.TF, time_s, rm.tf_message(ns, transforms), ns)
+        if isinstance(frames, FrameSet):
+            values = frames.values.tolist() if isinstance(frames.values, np.ndarray) else frames.values
+            data = encode_tf_message(ns, frames.parents, frames.children, values)
+        else:
+            data = encode_tf_message(ns, [f.parent for f in frames], [f.child for f in frames],
+                                     [(*f.translation, *f.rotation) for f in frames])
+        self._add(tp.TF_STATIC if static else tp.TF, time_s, data, ns)
         return True
 
     def log_robot_description(self, urdf: str, time_s: float | None = None) -> None:
@@ -374,8 +386,8 @@ class RunLogger:
         with self._lock:
             self._last_time = max(self._last_time, time_s)
 
-    def _channel(self, topic: tp.Topic) -> tuple[int, Callable[[Any], bytes]]:
-        """The topic's channel id and CDR encoder, registering schema and channel on first use."""
+    def _channel(self, topic: tp.Topic) -> int:
+        """The topic's channel id, registering schema and channel on first use."""
         found = self._channels.get(topic.name)
         if found is None:
             schema_name = ros2_type_name(topic.type)
@@ -384,39 +396,47 @@ class RunLogger:
                 text = schema_text(topic.type)
                 schema_id = self._mcap.register_schema(schema_name, SchemaEncoding.ROS2, text.encode())
                 self._schemas[schema_name] = schema_id
-                self._encoders[schema_name] = FAST_ENCODERS.get(schema_name) or \
-                    serialize_dynamic(schema_name, text)[schema_name]
-            channel_id = self._mcap.register_channel(topic.name, MessageEncoding.CDR, schema_id,
-                                                     tp.channel_metadata(topic))
-            found = self._channels[topic.name] = (channel_id, self._encoders[schema_name])
+            found = self._channels[topic.name] = self._mcap.register_channel(
+                topic.name, MessageEncoding.CDR, schema_id, tp.channel_metadata(topic))
         return found
 
+    def _encoder(self, topic: tp.Topic) -> Callable[[Any], bytes]:
+        """The library's CDR encoder of the topic's type, built on first use."""
+        schema_name = ros2_type_name(topic.type)
+        encode = self._encoders.get(schema_name)
+        if encode is None:
+            encode = self._encoders[schema_name] = serialize_dynamic(schema_name, schema_text(topic.type))[schema_name]
+        return encode
+
     def _write(self, topic: tp.Topic, time_s: float, msg: dict[str, Any], ns: int | None = None) -> None:
+        """Encode a message body (a dict in the .msg layout) with the library's encoder and add it."""
+        with self._lock:
+            self._add(topic, time_s, self._encoder(topic)(msg), ns)
+
+    def _add(self, topic: tp.Topic, time_s: float, data: bytes, ns: int | None = None) -> None:
+        """Add one encoded message; big ones get a chunk of their own, and chunks close every flush_period."""
         with self._lock:
             if self._finished:
                 raise RuntimeError(f"run log {self.path} is already finished; cannot write {topic.name}")
-            channel_id, encode = self._channel(topic)
-            data = encode(msg)
+            channel_id = self._channel(topic)
             log_ns = self._ns(time_s) if ns is None else ns
             big = len(data) >= BIG_MESSAGE_BYTES
             if big and self._dirty:
                 self._flush_locked(time.monotonic())
             self._mcap.add_message(channel_id, log_time=log_ns, data=data, publish_time=log_ns)
-            self._last_time = max(self._last_time, time_s)
+            if time_s > self._last_time:
+                self._last_time = time_s
             self._dirty = True
             now = time.monotonic()
-            if big:
-                self._flush_locked(now)
-                return
-            period = self.config.flush_period
-            if now - self._last_flush_wall >= period or self._last_time - self._last_flush_time >= period:
+            # Wall clock, not log time: a kill loses the last flush_period of wall time however fast the sim
+            # clock runs (flushing every 0.5 s of a 7x sim clock closed 7x more, smaller chunks for nothing).
+            if big or now - self._last_flush_wall >= self.config.flush_period:
                 self._flush_locked(now)
 
     def _flush_locked(self, now: float) -> None:
         self._mcap.flush()
         self._dirty = False
         self._last_flush_wall = now
-        self._last_flush_time = self._last_time
 
     def _flush_loop(self) -> None:
         period = max(0.05, self.config.flush_period / 2)
@@ -425,6 +445,15 @@ class RunLogger:
                 now = time.monotonic()
                 if not self._finished and self._dirty and now - self._last_flush_wall >= self.config.flush_period:
                     self._flush_locked(now)
+
+
+def _floats(values: Sequence[float] | np.ndarray | None) -> list[float]:
+    """Numbers as a list of Python floats (what struct packs fastest); None is empty."""
+    if values is None:
+        return []
+    if isinstance(values, np.ndarray):
+        return values.astype(float, copy=False).ravel().tolist()
+    return [float(v) for v in values]
 
 
 def _rcl_level(level: int) -> int:

@@ -6,8 +6,9 @@ frames and the camera's captures into the logger's records, so nothing else in t
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,11 @@ class RunLogFeed:
     _logged_faults: int = 0
     _logged_choices: int = 0
     _logged_grasp: Any = None
-    _world_signature: Any = None
+    _world_signature: tuple = ()
+    _tracks: dict = field(default_factory=dict)
+    _observing: bool = False
+    _world: WorldModel | None = None
+    _joint_names: tuple[str, ...] = ()
 
     def start(self, tree: Any, kinematics: Any, now: float, camera: Any = None, fault_injector: Any = None) -> None:
         """The latched parts of the log (tree, URDF, static frames, camera mounting) and the live hooks."""
@@ -46,13 +51,30 @@ class RunLogFeed:
             self.injector_reports = True
         if camera is not None:
             camera.logger = logger
+        if hasattr(tree, "add_observer"):  # after every tick, so the last tick's changes are logged too
+            tree.add_observer(self)
+            self._observing = True
 
     def feed(self, world: WorldModel, joint_names: tuple[str, ...]) -> None:
-        """Hand the logger what changed since the last tick; the logger throttles the periodic channels."""
+        """Before a tick: the robot state (the logger throttles it) and, unless the feed observes the tree's
+        ticks, what changed in the world model since the last tick."""
         logger, robot = self.logger, world.robot
-        if logger.log_joint_state(robot.time, joint_names, robot.joints.tolist()):
-            # FK only runs when the logger's /tf throttle is due (the frames are computed on first use).
-            logger.log_transforms(robot.time, LazyFrames(self.robot_frames, robot.joints, robot.gripper_width))
+        self._world, self._joint_names = world, joint_names
+        if logger.log_joint_state(robot.time, joint_names, robot.joints):
+            frames, q, width = self.robot_frames, robot.joints, robot.gripper_width
+            # A callable: the frames are computed only when the logger's /tf throttle lets the message through.
+            logger.log_transforms(robot.time, lambda: frames.frame_set(q, width))
+        if not self._observing:
+            self._changes(world, joint_names, robot.time)
+
+    def on_tick(self, event: Any) -> None:
+        """After a tick (engine observer): what the tick changed in the world model."""
+        if self._world is not None:
+            self._changes(self._world, self._joint_names, event.time)
+
+    def _changes(self, world: WorldModel, joint_names: tuple[str, ...], now: float) -> None:
+        """Failures, faults, placements, grasp plans and world snapshots new since the last call."""
+        logger = self.logger
         history = world.failures.history
         for failure in history[self._logged_failures:]:
             logger.on_failure(failure)
@@ -64,18 +86,19 @@ class RunLogFeed:
             self._logged_faults = len(faults)
         choices = world.plan.choices
         for choice in choices[self._logged_choices:]:
-            logger.log_placement(robot.time, decision_record(choice))
+            logger.log_placement(now, decision_record(choice))
         self._logged_choices = len(choices)
         grasp = world.plan.grasp
         if grasp is not None and grasp is not self._logged_grasp:
-            logger.log_grasp_plan(robot.time, grasp_record(grasp, joint_names))
+            logger.log_grasp_plan(now, grasp_record(grasp, joint_names))
         self._logged_grasp = grasp
         placed, estimates = world.assembly.placed, world.pieces.estimates
         # Estimates are replaced, never edited, on each detection: identity + location tells a change cheaply.
-        signature = (len(placed), tuple((id(e), e.location) for e in estimates.values()))
-        if signature != self._world_signature:
+        # The signature holds the objects themselves, so a new estimate cannot reuse a freed one's id.
+        signature = (*placed, *(x for e in estimates.values() for x in (e, e.location)))
+        if not _same_objects(signature, self._world_signature):
             self._world_signature = signature
-            logger.log_world(robot.time, world_snapshot(world))
+            logger.log_world(now, world_snapshot(world, self._tracks))
 
 
 def decision_record(choice: Any) -> Any:
@@ -87,7 +110,16 @@ def decision_record(choice: Any) -> Any:
     shape = normalize(choice.cells)
     orientation = orientations(piece_by_name(choice.letter).cells).index(shape)
     anchor = tuple(int(min(c[k] for c in choice.cells)) for k in range(3))
-    return PlacementDecision(choice.letter, orientation, anchor, choice.chooser, max(choice.action, 0))
+    # Q-value, mask size and alternatives are logged as soon as the chooser's record carries them.
+    candidates = tuple((int(a), float(q)) for a, q in getattr(choice, "candidates", ()))
+    return PlacementDecision(choice.letter, orientation, anchor, choice.chooser, max(choice.action, 0),
+                             float(getattr(choice, "q_value", math.nan)), int(getattr(choice, "mask_size", 0)),
+                             candidates)
+
+
+def _same_objects(a: tuple, b: tuple) -> bool:
+    """Whether two tuples hold the very same objects (identity, not equality: estimates hold arrays)."""
+    return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
 
 
 class RobotFrames:
@@ -106,48 +138,32 @@ class RobotFrames:
                        for link, j in joints.items() if j.kind == "fixed"]
         arm = [(link, j) for link, j in joints.items() if j.kind in ("revolute", "continuous")]
         fingers = [(link, j) for link, j in joints.items() if j.kind == "prismatic"]
-        self._arm_names = tuple((j.parent, link) for link, j in arm)
-        self._arm_index = np.array([j.arm_index for _, j in arm])
-        self._arm_xyz = [tuple(j.origin[:3, 3].tolist()) for _, j in arm]
-        self._arm_quat = Rotation.from_matrix(np.array([j.origin[:3, :3] for _, j in arm])).as_quat()
-        self._fingers = [(j.parent, link, j.origin[:3, 3], j.origin[:3, :3] @ j.axis,
-                          tuple(Rotation.from_matrix(j.origin[:3, :3]).as_quat().tolist())) for link, j in fingers]
+        moving = arm + fingers
+        self.parents = tuple(j.parent for _, j in moving)
+        self.children = tuple(link for link, _ in moving)
+        # Per arm joint: its index in q, its origin's translation and quaternion (x, y, z, w); per finger: the
+        # origin's translation, the slide direction in the parent frame and the fixed quaternion.
+        self._arm = [(j.arm_index, tuple(j.origin[:3, 3].tolist()),
+                      tuple(Rotation.from_matrix(j.origin[:3, :3]).as_quat().tolist())) for _, j in arm]
+        self._fingers = [(tuple(j.origin[:3, 3].tolist()), tuple((j.origin[:3, :3] @ j.axis).tolist()),
+                          tuple(Rotation.from_matrix(j.origin[:3, :3]).as_quat().tolist())) for _, j in fingers]
 
-    def transforms(self, q: np.ndarray, gripper_width: float) -> list:
-        """The moving joints' Transform records at joint positions q (rad) and the gripper opening (m)."""
-        from logs.records import Transform
+    def frame_set(self, q: Sequence[float] | np.ndarray, gripper_width: float) -> Any:
+        """The moving joints' frames at joint positions q (rad) and the gripper opening (m), as one FrameSet."""
+        from logs.records import FrameSet
 
-        half = 0.5 * np.asarray(q, dtype=float)[self._arm_index]
-        s, c = np.sin(half), np.cos(half)
-        x, y, z, w = self._arm_quat.T
-        # origin quaternion times a turn about z: (x c + y s, y c - x s, z c + w s, w c - z s)
-        quats = np.stack([x * c + y * s, y * c - x * s, z * c + w * s, w * c - z * s], axis=1).tolist()
-        out = [Transform(parent, child, xyz, tuple(quat))
-               for (parent, child), xyz, quat in zip(self._arm_names, self._arm_xyz, quats, strict=True)]
+        # Plain floats, not numpy: for 8 frames the array calls cost more than the arithmetic (4x, measured).
+        angles = q.tolist() if isinstance(q, np.ndarray) else list(q)
+        rows = []
+        for index, (tx, ty, tz), (x, y, z, w) in self._arm:
+            half = 0.5 * angles[index]
+            c, s = math.cos(half), math.sin(half)
+            # origin quaternion times a turn about z
+            rows.append((tx, ty, tz, x * c + y * s, y * c - x * s, z * c + w * s, w * c - z * s))
         slide = gripper_width / 2.0
-        for parent, child, origin, direction, quat in self._fingers:
-            out.append(Transform(parent, child, tuple((origin + slide * direction).tolist()), quat))
-        return out
-
-
-class LazyFrames(Sequence):
-    """The robot frames of one joint state, computed only if the logger's /tf throttle asks for them."""
-
-    def __init__(self, frames: RobotFrames, q: np.ndarray, gripper_width: float) -> None:
-        self._source = (frames, q, gripper_width)
-        self._items: list | None = None
-
-    def _resolved(self) -> list:
-        if self._items is None:
-            frames, q, width = self._source
-            self._items = frames.transforms(q, width)
-        return self._items
-
-    def __len__(self) -> int:
-        return len(self._resolved())
-
-    def __getitem__(self, index: Any) -> Any:
-        return self._resolved()[index]
+        for (ox, oy, oz), (dx, dy, dz), quat in self._fingers:
+            rows.append((ox + slide * dx, oy + slide * dy, oz + slide * dz, *quat))
+        return FrameSet(self.parents, self.children, rows)
 
 
 class LoggedCamera:
@@ -193,7 +209,8 @@ def grasp_record(grasp: Any, joint_names: tuple[str, ...]) -> Any:
     from logs.records import GraspPlanRecord
 
     return GraspPlanRecord(
-        piece=grasp.letter, kind="regrasp" if grasp.regrasps else "grasp", feasible=True, reason=grasp.note,
+        piece=grasp.letter, kind="regrasp" if grasp.regrasps or getattr(grasp, "kind", "") == "flip" else "grasp",
+        feasible=True, reason=grasp.note,
         pick_pose=pose_record(grasp.pick_tcp), place_pose=pose_record(grasp.place_tcp),
         grasp_width=float(grasp.width), joint_names=tuple(joint_names),
         waypoints=(tuple(np.asarray(grasp.pick_joints, dtype=float).tolist()),
@@ -221,8 +238,9 @@ def track_record(estimate: Any) -> Any:
                       float(estimate.last_seen))
 
 
-def world_snapshot(world: WorldModel) -> Any:
-    """The log's WorldSnapshot of the world model: target, placed pieces (with orientation index), tracks."""
+def world_snapshot(world: WorldModel, tracks: dict | None = None) -> Any:
+    """The log's WorldSnapshot of the world model: target, placed pieces (with orientation index), tracks.
+    `tracks` (letter -> (estimate, location, record)) keeps the records of estimates that did not change."""
     from logs.records import PlacedPiece, WorldSnapshot
     from world_model.puzzle.pieces import piece_by_name
     from world_model.puzzle.rotations import normalize, orientations
@@ -233,5 +251,12 @@ def world_snapshot(world: WorldModel) -> Any:
         options = orientations(piece_by_name(piece.letter).cells)
         placed.append(PlacedPiece(piece.letter, options.index(shape) if shape in options else -1,
                                   tuple(piece.cells)))
-    tracks = tuple(track_record(e) for _, e in sorted(world.pieces.estimates.items()))
-    return WorldSnapshot(world.assembly.figure_name, tuple(world.assembly.figure_cells), tuple(placed), tracks)
+    cache = {} if tracks is None else tracks
+    records = []
+    for letter, estimate in sorted(world.pieces.estimates.items()):
+        kept = cache.get(letter)
+        if kept is None or kept[0] is not estimate or kept[1] is not estimate.location:
+            kept = cache[letter] = (estimate, estimate.location, track_record(estimate))
+        records.append(kept[2])
+    return WorldSnapshot(world.assembly.figure_name, tuple(world.assembly.figure_cells), tuple(placed),
+                         tuple(records))

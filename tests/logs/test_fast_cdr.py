@@ -1,4 +1,5 @@
-"""The fast encoders of /joint_states and /tf give exactly the bytes of mcap-ros2-support's encoder."""
+"""The fast encoders of /joint_states and /tf give exactly the bytes of mcap-ros2-support's encoder, for any
+layout (names, array lengths) and values."""
 
 from __future__ import annotations
 
@@ -27,11 +28,12 @@ def test_joint_state_bytes_match_the_library(ns: int, joint_names: list[str], da
     vel = data.draw(st.one_of(st.none(), st.lists(floats, min_size=n, max_size=n)))
     eff = data.draw(st.one_of(st.none(), st.lists(floats, min_size=n, max_size=n)))
     msg = rm.joint_state(ns, joint_names, pos, vel, eff)
-    assert encode_joint_state(msg) == _JS(msg)
+    assert encode_joint_state(ns, joint_names, pos, vel or (), eff or ()) == _JS(msg)
 
 
 @given(stamps, st.lists(st.tuples(names, names, st.tuples(floats, floats, floats),
                                   st.tuples(floats, floats, floats, floats)), max_size=6))
 def test_tf_message_bytes_match_the_library(ns: int, frames: list[tuple]) -> None:
     msg = rm.tf_message(ns, [Transform(p, c, t, r) for p, c, t, r in frames])
-    assert encode_tf_message(msg) == _TF(msg)
+    encoded = encode_tf_message(ns, [p for p, *_ in frames], [c for _, c, *_ in frames], [(*t, *r) for *_, t, r in frames])
+    assert encoded == _TF(msg)
