@@ -1,7 +1,7 @@
 """Perception on randomised simulated scenes (drivers.sim: the paper's domain randomisation, 2 mm depth noise).
 
-Per scene: a fresh seeded episode; hand-eye calibration from 12 robot poses (Tsai-Lenz; the board images are
-rendered synthetically from the camera's true pose, since the cell has no chessboard); wrist views of the
+Per scene: a fresh seeded episode; hand-eye calibration from 12 robot poses above the scene's chessboard
+(Tsai-Lenz refined on the corner reprojection error, the board found in the simulator's rendered frames); wrist views of the
 staging area (5-frame bursts, filtered), each view's believed pose perturbed by an arm pose error
 (1.5 mm, 0.2 deg per axis, standard deviation) that multi-view registration must remove; then detection:
 identification and 6-D pose of the seven pieces. Every `--assembly-every`-th scene also builds a random
@@ -13,6 +13,10 @@ Prints medians (the machine is shared and noisy) and ends with
 (filtering the burst, table removal, segmentation, identification and registration of every piece) divided
 by the number of views; multi-view map registration is timed on its own line.
 Usage: python benchmarks/perception.py [--scenes 200] [--views 4] [--assembly-every 4] [--seed 0]
+
+`--missions N` instead runs the cube mission on the camera for N seeds (trees/missions/assemble_cube.yaml with
+`perception: camera` and the hand-eye calibration driven on the scene's chessboard first) and scores every
+observation the skills received against ground truth: the errors the skills really act on.
 """
 
 from __future__ import annotations
@@ -112,13 +116,85 @@ def verify_assembly(cell: SimCell, mounting, rng, stats) -> None:
     stats["placement_rotation"].append(check.rotation_error)
 
 
+def mission_views(seeds: list[int]) -> int:
+    """Run the cube mission on the camera for each seed and score what the skills were told (ground truth)."""
+    from trees.wiring import build_run, execute
+    from world_model.puzzle.pieces import piece_by_name
+
+    look_max, look_centroid, placed_max, mount_t, mount_r, observe_ms = [], [], [], [], [], []
+    outcomes = []
+    for seed in tqdm(seeds, desc="missions"):
+        run = build_run("trees/missions/assemble_cube.yaml", seed=seed, overrides={"perception": "camera",
+                                                                                 "log_path": None})
+        for node in run.mission.tree:
+            if node.type_name == "CalibrateHandEye":
+                node.params["mode"] = "calibrate"
+        inner = run.cell.observer
+
+        def truth_centres(letter: str, run=run) -> np.ndarray:
+            gt = run.backend.ground_truth()
+            cells = np.asarray(piece_by_name(letter).cells, float) * gt.domain.pieces[letter].cube_size
+            pose = gt.piece_poses[letter]
+            return cells @ pose[:3, :3].T + pose[:3, 3]
+
+        def worst(true: np.ndarray, got: np.ndarray) -> float:
+            return float(np.max(np.min(np.linalg.norm(true[:, None] - got[None], axis=2), axis=1)))
+
+        class Scored:
+            def observe(self, views, letters, inner=inner):
+                start = time.process_time()
+                out = inner.observe(views, letters)
+                observe_ms.append(1000 * (time.process_time() - start) / max(1, len(views)))
+                for obs in out:
+                    true = truth_centres(obs.letter)
+                    look_max.append(worst(true, np.asarray(obs.cube_centres)))
+                    look_centroid.append(float(np.linalg.norm(np.mean(obs.cube_centres, 0) - true.mean(0))))
+                return out
+
+            def observe_placed(self, views, letter, planned, others, inner=inner):
+                obs = inner.observe_placed(views, letter, planned, others)
+                if obs is not None:
+                    placed_max.append(worst(truth_centres(letter), np.asarray(obs.cube_centres)))
+                return obs
+
+        run.cell.observer = Scored()
+        report = execute(run)
+        t, r = hand_eye_error(run.world.map.camera_mounting, run.backend.ground_truth().camera_mounting)
+        mount_t.append(t)
+        mount_r.append(r)
+        outcomes.append((seed, report.verified_placed, report.pieces_total, report.success, sum(report.failures.values())))
+    mm, deg = 1000.0, np.degrees(1.0)
+    print(f"{'metric (camera missions, vs ground truth)':48s} {'median':>9s} {'p95':>9s} {'max':>9s}")
+    for name, values, scale in (("look: worst cube-centre error (mm)", look_max, mm),
+                                ("look: centroid error (mm)", look_centroid, mm),
+                                ("verify: worst cube-centre error (mm)", placed_max, mm),
+                                ("hand-eye translation error (mm)", mount_t, mm),
+                                ("hand-eye rotation error (deg)", mount_r, deg),
+                                ("observe CPU ms per view", observe_ms, 1.0)):
+        v = np.asarray(values) * scale
+        print(f"{name:48s} {np.median(v):9.2f} {np.percentile(v, 95):9.2f} {np.max(v):9.2f}")
+    for seed, verified, total, success, failures in outcomes:
+        print(f"seed {seed}: {'SUCCESS' if success else 'FAILURE'}, verified {verified}/{total}, failures {failures}")
+    done = sum(1 for o in outcomes if o[3])
+    print(f"missions {done}/{len(outcomes)}; look median {np.median(look_max) * mm:.2f} mm worst cube, "
+          f"p95 {np.percentile(look_max, 95) * mm:.2f} mm over {len(look_max)} observations")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=200, help="randomised scenes (default 200)")
     parser.add_argument("--views", type=int, default=4, help="wrist views of the staging area per scene")
     parser.add_argument("--assembly-every", type=int, default=4, help="verify a partial assembly every N scenes")
     parser.add_argument("--seed", type=int, default=0, help="first scene seed")
+    parser.add_argument("--missions", type=int, default=0,
+                        help="instead: run the cube mission on the camera for this many seeds from --seed")
     args = parser.parse_args()
+    if args.missions < 0:
+        print("error: --missions must be >= 0", file=sys.stderr)
+        return 2
+    if args.missions:
+        return mission_views(list(range(args.seed, args.seed + args.missions)))
     if args.scenes < 1 or args.views < 1 or args.assembly_every < 1:
         print("error: --scenes, --views and --assembly-every must be >= 1", file=sys.stderr)
         return 2

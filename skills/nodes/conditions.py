@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from skills.nodes.base import ASSEMBLY_IN, OPERATOR_IO, PIECES_IN, PLAN_IO, ROBOT_IN
+from skills.nodes.look import estimate_sigmas
 from trees.engine import Condition, Param, Port, register_node
 from world_model.state import PieceLocation
 
@@ -23,7 +24,8 @@ class AssemblyComplete(Condition):
 
 @register_node
 class PieceUncertain(Condition):
-    """SUCCESS when some piece still to place is unseen, lost, or known worse than the thresholds."""
+    """SUCCESS when some piece still to place is unseen, lost, or known worse than the thresholds (its track's
+    covariance predicted to now): put it before a Perceive to re-perceive only when needed."""
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("max_position_sigma", float, 0.003, unit="m", doc="largest acceptable position std"),
@@ -36,7 +38,7 @@ class PieceUncertain(Condition):
         """Whether the piece estimates need another look."""
         pieces, assembly = self.read("pieces"), self.read("assembly")
         placed = set(assembly.placed_letters)
-        if len(pieces.estimates) + 0 < self.params["expected"] and len(placed) < self.params["expected"]:
+        if len(pieces.estimates) < self.params["expected"] and len(placed) < self.params["expected"]:
             missing = self.params["expected"] - len(set(pieces.estimates) | placed)
             if missing > 0:
                 return True
@@ -45,7 +47,9 @@ class PieceUncertain(Condition):
                 continue
             if est.location is PieceLocation.UNKNOWN:
                 return True
-            if est.position_sigma > self.params["max_position_sigma"] or est.rotation_sigma > self.params["max_rotation_sigma"]:
+            # The tracks' covariance grows with the time since the piece was last seen (world_model.tracking).
+            position_sigma, rotation_sigma = estimate_sigmas(est, self.clock.now())
+            if position_sigma > self.params["max_position_sigma"] or rotation_sigma > self.params["max_rotation_sigma"]:
                 return True
         return False
 

@@ -3,12 +3,18 @@ world-model piece estimates."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from skills.nodes.cell import Cell, PieceObservation, View
 from skills.nodes.geometry import top_down_pose
+from skills.perception.fusion import fuse_detection, predicted_covariance
+from world_model.cell_layout import CellLayout
 from world_model.robot.tooling import RG2
 from world_model.state import MapSection, PieceEstimate, PieceLocation, PiecesSection
+
+RESTING = (PieceLocation.ON_TABLE, PieceLocation.ON_STAND)  # where a detection refines the track
 
 
 def camera_mounting(cell: Cell, world_map: MapSection) -> np.ndarray:
@@ -38,18 +44,45 @@ def capture_view(cell: Cell, mounting: np.ndarray | None = None) -> View:
 
 
 def update_estimates(pieces: PiecesSection, observations: list[PieceObservation], now: float,
-                     letters: tuple[str, ...]) -> tuple[str, ...]:
-    """Replace the estimates of the observed pieces (on the table); pieces of `letters` not seen become
-    UNKNOWN. Returns the letters seen."""
+                     letters: tuple[str, ...], layout: CellLayout | None = None) -> tuple[str, ...]:
+    """Fuse each observation into its piece's track (a Kalman update of the stored estimate; a piece that was
+    not resting, or that moved, starts afresh) and store it as a NEW estimate object (the run log notices
+    changes by identity). Pieces of `letters` not seen become UNKNOWN. Returns the letters seen."""
     seen = []
     for obs in observations:
         if obs.letter not in letters:
             continue
-        pieces.estimates[obs.letter] = PieceEstimate(obs.letter, np.asarray(obs.cube_centres, dtype=float),
-                                                     np.asarray(obs.covariance, dtype=float), now,
-                                                     PieceLocation.ON_TABLE, obs.cube_size)
+        prior = pieces.estimates.get(obs.letter)
+        resting = prior is not None and prior.location in RESTING
+        fused = fuse_detection(obs.letter, obs.cube_size, prior.cube_centres if resting else None,
+                               prior.covariance if resting else None, prior.last_seen if resting else now,
+                               obs.cube_centres, obs.covariance, now)
+        pieces.estimates[obs.letter] = PieceEstimate(obs.letter, fused.cube_centres, fused.covariance, now,
+                                                     resting_location(obs.cube_centres, obs.cube_size, layout),
+                                                     obs.cube_size)
         seen.append(obs.letter)
     for letter in letters:
         if letter not in seen and letter in pieces.estimates:
-            pieces.estimates[letter].location = PieceLocation.UNKNOWN
+            pieces.estimates[letter] = replace(pieces.estimates[letter], location=PieceLocation.UNKNOWN)
     return tuple(sorted(seen))
+
+
+def resting_location(centres: np.ndarray, cube_size: float, layout: CellLayout | None) -> PieceLocation:
+    """ON_STAND when the piece's lowest cubes sit on the regrasp stand's top, else ON_TABLE."""
+    if layout is None:
+        return PieceLocation.ON_TABLE
+    centres = np.asarray(centres, dtype=float)
+    stand = layout.regrasp_stand
+    bottom = float(np.min(centres[:, 2])) - cube_size / 2
+    centre = centres.mean(axis=0)
+    on_top = abs(bottom - stand.top_z(layout.table_height)) < 0.02
+    over = (abs(centre[0] - stand.center[0]) < stand.size[0] / 2 + cube_size
+            and abs(centre[1] - stand.center[1]) < stand.size[1] / 2 + cube_size)
+    return PieceLocation.ON_STAND if on_top and over else PieceLocation.ON_TABLE
+
+
+def estimate_sigmas(estimate: PieceEstimate, now: float) -> tuple[float, float]:
+    """Largest position (m) and rotation (rad) standard deviations of an estimate predicted to `now`."""
+    covariance = predicted_covariance(estimate.covariance, now - estimate.last_seen)
+    return (float(np.sqrt(np.max(np.linalg.eigvalsh(covariance[:3, :3])))),
+            float(np.sqrt(np.max(np.linalg.eigvalsh(covariance[3:, 3:])))))

@@ -7,6 +7,11 @@ import numpy as np
 from skills.nodes.cell import PieceObservation, View
 from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 
+# The registration covariance only holds the point noise; the errors the skills see also come from the
+# hand-eye and cube-size errors (benchmark: 0.45 mm / 0.56 deg median, 0.83 mm / 1.15 deg p95), so every
+# detection carries at least this much, which keeps the tracks' fusion and gating honest.
+COVARIANCE_FLOOR = np.diag([0.0007**2] * 3 + [np.radians(0.8) ** 2] * 3)
+
 
 class CameraObserver:
     """Runs skills.perception.detection on the views; cube centres come from the fitted piece models."""
@@ -24,12 +29,13 @@ class CameraObserver:
         from skills.perception.views import DepthView
 
         depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
-        found = detect_pieces(depth_views, letters=letters, seed=self.seed)
+        found = detect_pieces(depth_views, letters=letters, seed=self.seed, stand=self.layout.regrasp_stand)
         out = []
         for det in found.detections:
             model = self.models[det.letter]
             centres = det.pose[:3, :3] @ model.cell_centers().T + det.pose[:3, 3:4]
-            out.append(PieceObservation(det.letter, centres.T, det.covariance, self.layout.cube_size))
+            out.append(PieceObservation(det.letter, centres.T, det.covariance + COVARIANCE_FLOOR,
+                                        self.layout.cube_size))
         return out
 
 

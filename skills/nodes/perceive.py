@@ -25,6 +25,7 @@ from skills.nodes.steps import Step, StepFailure, StepRunner
 from trees.engine import Param, Port, StatefulAction, Status, register_node
 from world_model.puzzle.pieces import PIECE_LETTERS
 from world_model.robot.tooling import RG2
+from world_model.state import PieceLocation
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
@@ -36,6 +37,7 @@ class _Look(StatefulAction):
         raise NotImplementedError
 
     def _go_to(self, target: tuple[float, float]) -> None:
+        self._targets.append(target)
         cell = cell_of(self)
         tcp = view_tcp(cell, target, cell.motion.view_height, camera_mounting(cell, self.read("map")))
         steps = [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)]
@@ -43,6 +45,9 @@ class _Look(StatefulAction):
 
     def on_start(self) -> Status:
         self.views: list = []
+        self._targets: list[tuple[float, float]] = []
+        for stale in ("_planned", "_searched"):
+            self.__dict__.pop(stale, None)
         self._go_to(self._look_target())
         return self.on_running()
 
@@ -90,8 +95,17 @@ class Perceive(_Look):
         return tuple(k for k in PIECE_LETTERS if k not in placed)
 
     def next_target(self) -> tuple[float, float] | None:
-        """After the staging view, search the assembly's surroundings and the regrasp area for missing pieces."""
-        if not self.params["search"] or len(self.views) > 2:
+        """After the staging view: the regrasp stand when a piece is believed on it; then, when pieces are still
+        missing, the assembly's surroundings and the regrasp area (the stand stands in it)."""
+        layout = cell_of(self).layout
+        stand = layout.regrasp_stand.center
+        if not hasattr(self, "_planned"):
+            self._planned: list[tuple[float, float]] = []
+            if self.read("pieces").at(PieceLocation.ON_STAND):
+                self._planned.append(stand)
+        if self._planned:
+            return self._planned.pop(0)
+        if not self.params["search"] or getattr(self, "_searched", False):
             return None
         letters = self._letters()
         try:
@@ -100,11 +114,13 @@ class Perceive(_Look):
             return None
         if not set(letters) - seen:
             return None
-        layout = cell_of(self).layout
-        if len(self.views) == 1:
-            centre = layout.cell_center((1, 1, 0))
-            return centre[0] - 0.05, centre[1]
-        return layout.regrasp.center
+        self._searched = True
+        centre = layout.cell_center((1, 1, 0))
+        self._planned = [] if self._looked_at(stand) else [layout.regrasp.center]
+        return centre[0] - 0.05, centre[1]
+
+    def _looked_at(self, target: tuple[float, float]) -> bool:
+        return target in getattr(self, "_targets", [])
 
     def after_capture(self, views) -> Status:
         cell, pieces = cell_of(self), self.read("pieces")
@@ -116,10 +132,11 @@ class Perceive(_Look):
         except RuntimeError as exc:
             report(self, "camera_no_data", f"perception failed: {exc}")
             return FAILURE
-        seen = update_estimates(pieces, observations, self.clock.now(), letters)
+        seen = update_estimates(pieces, observations, self.clock.now(), letters, cell.layout)
         world_map = self.read("map")
         world_map.views += 1
-        bottoms = [float(np.min(o.cube_centres[:, 2])) - o.cube_size / 2 for o in observations]
+        bottoms = [float(np.min(o.cube_centres[:, 2])) - o.cube_size / 2 for o in observations
+                   if o.letter in seen and pieces.estimates[o.letter].location is PieceLocation.ON_TABLE]
         if bottoms:
             world_map.table_z = float(np.median(bottoms))
         if len(seen) < min(self.params["min_pieces"], len(letters)):

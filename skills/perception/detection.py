@@ -24,7 +24,7 @@ from skills.perception.rigid import apply, invert
 from skills.perception.segmentation import Segment, segment_objects, split_by_color
 from skills.perception.table_plane import Plane, fit_table_plane, split_table
 from skills.perception.views import DepthView
-from world_model.cell_layout import DEFAULT_LAYOUT
+from world_model.cell_layout import DEFAULT_LAYOUT, Stand
 
 _DEPTH_MATCH = 0.005  # a model point and an observed depth this close (m, along the ray) agree
 
@@ -145,11 +145,13 @@ def detect_pieces(
     settings: DetectionSettings | None = None,
     letters: Sequence[str] | None = None,
     seed: int = 0,
+    stand: Stand | None = None,
 ) -> SceneDetections:
     """Detect and localise the pieces seen in `views` (base-frame camera poses already known).
 
     `letters` restricts identification to pieces known to be on the table (default: all seven); each letter
-    is given to at most one segment.
+    is given to at most one segment. With `stand` (the regrasp stand, standing on the table), the stand's own
+    surfaces are left out and a piece lying on its top is found with the top as its support plane.
     """
     settings = settings or DetectionSettings()
     rng = np.random.default_rng(seed)
@@ -161,12 +163,61 @@ def detect_pieces(
     points = points[in_area]
     colors = None if colors is None else colors[in_area]
     plane = fit_table_plane(points)
+    on_stand = np.zeros(len(points), dtype=bool)
+    stand_entries: list[tuple[Segment, list[_Candidate]]] = []
+    if stand is not None:
+        # The stand is known geometry: its own surfaces are masked out, and what lies on its top is detected
+        # with the top as the support plane (its height from the measured table, the stand stands on it).
+        near, above_top, top_plane = _stand_regions(points, plane, stand, settings)
+        on_stand = near
+        top_seen = near & ~above_top & (np.abs(top_plane.height(points)) <= settings.table_clearance)
+        if np.count_nonzero(above_top) >= settings.min_segment_points and np.count_nonzero(top_seen) >= 3:
+            stand_entries = _explain_segments(
+                points[above_top], None if colors is None else colors[above_top], top_plane,
+                table_raster(points[top_seen], top_plane), views, models, settings, rng)
     on_table, above = split_table(points, plane, settings.table_clearance)
-    above &= plane.height(points) < settings.max_height
+    above &= (plane.height(points) < settings.max_height) & ~on_stand
     table = table_raster(points[on_table][::2], plane)
-    segments = segment_objects(points[above], None if colors is None else colors[above],
-                               min_points=settings.min_segment_points)
+    entries = _explain_segments(points[above], None if colors is None else colors[above], plane, table, views,
+                                models, settings, rng)
+    stand_count = len(stand_entries)
+    entries = stand_entries + entries
+    chosen = _assign_letters(entries, settings)
+    # Segments nothing explains, and those that lost their letter to a better fit, may be fragments of a
+    # piece no view saw whole: try each with its neighbours, then assign again (on the table only).
+    table_entries, merged = _merge_fragments(
+        entries[stand_count:], {i - stand_count for i in chosen if i >= stand_count}, plane, table, views, models,
+        settings, rng)
+    if merged:
+        entries = entries[:stand_count] + table_entries
+        chosen = _assign_letters(entries, settings)
+    unexplained = [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
+    detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
+    return SceneDetections(detections, plane, unexplained)
 
+
+def _stand_regions(points: np.ndarray, plane: Plane, stand: Stand, settings: DetectionSettings,
+                   margin: float = 0.004) -> tuple[np.ndarray, np.ndarray, Plane]:
+    # Points of the stand and of what lies on it (within three cubes of its top's edges, above the table by
+    # more than the tallest piece standing on the table could reach), and the plane of its top.
+    reach = 3 * settings.cube_size
+    dx = np.abs(points[:, 0] - stand.center[0])
+    dy = np.abs(points[:, 1] - stand.center[1])
+    height = plane.height(points)
+    body = (dx <= stand.size[0] / 2 + margin) & (dy <= stand.size[1] / 2 + margin) & (height > settings.table_clearance)
+    top = Plane(plane.normal, plane.offset + stand.height)
+    around = (dx <= stand.size[0] / 2 + reach) & (dy <= stand.size[1] / 2 + reach)
+    above_top = around & (top.height(points) > settings.table_clearance) & (top.height(points) < settings.max_height)
+    return body | above_top, above_top, top
+
+
+def _explain_segments(
+    points: np.ndarray, colors: np.ndarray | None, plane: Plane, table: TableRaster, views: Sequence[DepthView],
+    models: dict[str, PieceModel], settings: DetectionSettings, rng: np.random.Generator,
+) -> list[tuple[Segment, list[_Candidate]]]:
+    # Segment the points above a support plane and fit every segment (splitting touching pieces); segments
+    # nothing explains come last with no candidates.
+    segments = segment_objects(points, colors, min_points=settings.min_segment_points)
     per_segment: list[tuple[Segment, list[_Candidate]]] = []
     unexplained: list[Segment] = []
     for segment in segments:
@@ -179,16 +230,7 @@ def detect_pieces(
             per_segment.extend(split)
         else:
             unexplained.append(segment)
-    entries = per_segment + [(segment, []) for segment in unexplained]
-    chosen = _assign_letters(entries, settings)
-    # Segments nothing explains, and those that lost their letter to a better fit, may be fragments of a
-    # piece no view saw whole: try each with its neighbours, then assign again.
-    entries, merged = _merge_fragments(entries, set(chosen), plane, table, views, models, settings, rng)
-    if merged:
-        chosen = _assign_letters(entries, settings)
-    unexplained = [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
-    detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
-    return SceneDetections(detections, plane, unexplained)
+    return per_segment + [(segment, []) for segment in unexplained]
 
 
 def _merge_fragments(

@@ -1,6 +1,6 @@
 """Test/benchmark harness around the MuJoCo simulator (drivers.sim): put the wrist camera where perception
 wants it (IK, then the joints are set directly: no motion is simulated), capture 5-frame bursts, run
-hand-eye calibration on synthetic chessboard images at reachable flange poses, place pieces into the
+hand-eye calibration on the scene's chessboard at reachable flange poses, place pieces into the
 assembly, and read ground truth in perception's conventions. Ground truth is read here only to score.
 """
 
@@ -14,18 +14,18 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from chessboard_render import render_chessboard
 
 from drivers.sim.backend import SimBackend, make_sim
+from drivers.sim.calibration_board import BOARD_CENTER
 from skills.perception.calibration import (
+    BoardObservation,
     HandEyeCalibration,
-    board_pose,
-    calibrate_hand_eye,
-    calibration_camera_poses,
+    arc_camera_poses,
     find_chessboard,
+    solve_hand_eye,
 )
 from skills.perception.depth_filter import clean_burst
-from skills.perception.rigid import invert, make_transform, rotation_z
+from skills.perception.rigid import invert, make_transform
 from skills.perception.viewpoints import REACHABLE_AZIMUTHS, inspection_poses
 from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT
@@ -91,25 +91,21 @@ class SimCell:
         """Ground truth: the camera optical frame in the flange frame."""
         return self.sim.ground_truth().camera_mounting
 
-    def hand_eye(self, rng: np.random.Generator, count: int = 12) -> HandEyeCalibration:
-        """Hand-eye calibration from `count` robot poses: the board images are rendered synthetically (the
-        scene has no chessboard) from the camera's true pose at the flange pose the arm really reached."""
+    def hand_eye(self, rng: np.random.Generator | None = None, count: int = 12) -> HandEyeCalibration:
+        """Hand-eye calibration from `count` robot poses above the scene's chessboard (drivers.sim's
+        calibration_board), with the board found in the simulator's own rendered frames: the calibrate skill's
+        views and solver (skills.perception.calibration.solve_hand_eye). `rng` is unused (kept for callers)."""
+        del rng
         gt = self.sim.ground_truth()
-        board = make_transform(rotation_z(0.2), [0.30, -0.20, gt.table_z + 0.001])
-        flanges, boards = [], []
         nominal = self.sim.camera.mounting()
-        for camera in calibration_camera_poses(board, count):
-            if not self.move_flange(camera @ invert(nominal)):
+        samples = []
+        for camera in arc_camera_poses([*BOARD_CENTER, gt.table_z], count + 4):
+            if len(samples) == count or not self.move_flange(camera @ invert(nominal)):
                 continue
-            flange = self.flange_pose()
-            true_camera = flange @ gt.camera_mounting
-            image = render_chessboard(invert(true_camera) @ board, self.sim.camera.intrinsics, rng=rng)
-            corners = find_chessboard(image)
-            if corners is None:
-                continue
-            flanges.append(flange)
-            boards.append(board_pose(corners, self.sim.camera.intrinsics))
-        return calibrate_hand_eye(flanges, boards)
+            corners = find_chessboard(self.sim.camera.capture().rgb)
+            if corners is not None:
+                samples.append(BoardObservation(self.flange_pose(), corners))
+        return solve_hand_eye(samples, self.sim.camera.intrinsics).calibration
 
     def piece_poses(self) -> dict[str, np.ndarray]:
         """Ground truth in perception's convention: model frame at the centroid of the piece's cubes."""
