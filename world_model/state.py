@@ -134,7 +134,8 @@ class MapSection:
 @dataclass(frozen=True)
 class GraspPlan:
     """A planned pick and place of one piece: TCP poses (4x4) to grasp and to release, the grasp width (m),
-    joint goals (rad) for both, and how many regrasps it needs (0 for a direct top-down transfer)."""
+    joint goals (rad) above both, and whether it is a regrasp (a flip onto the stand, `regrasps` 1) or the
+    insertion (0)."""
 
     letter: str
     pick_tcp: np.ndarray
@@ -144,6 +145,12 @@ class GraspPlan:
     place_joints: np.ndarray
     regrasps: int = 0
     note: str = ""
+    kind: str = "insert"  # "insert": top-down into the assembly; "flip": tilted onto the regrasp stand
+    pick_clear_z: float | None = None  # m: height of the approach above the pick and of the lift (None: default)
+    retract_tcps: tuple[np.ndarray, ...] = ()  # a flip's moves after release: along the tool axis, then up
+    result_centres: np.ndarray | None = None  # a flip's planned cube centres on the stand (dead reckoning)
+    support_z: float | None = None  # m: height of what the piece rested on at the pick (table or stand top)
+    flips_left: int = 0  # flips still planned after this one before the insertion
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,8 +172,9 @@ class PlanSection:
     grasp: GraspPlan | None = None
     trajectory_length: float = 0.0  # m of TCP travel planned and executed in this run
     rejected: set[tuple[str, tuple[Cell, ...]]] = field(default_factory=set)
-    regrasps: int = 0
+    regrasps: int = 0  # flips on the regrasp stand executed in this run
     choices: list[PlacementChoice] = field(default_factory=list)  # every placement chosen, in order
+    last_kind: str = ""  # kind of the last transfer Place completed ("insert" or "flip")
 
     def clear(self) -> None:
         """Forget the current placement and grasp (a new cycle starts)."""

@@ -73,6 +73,7 @@ class Cell:
     layout: CellLayout = DEFAULT_LAYOUT
     motion: MotionSettings = field(default_factory=MotionSettings)
     kinematics: Any = None  # world_model.robot.kinematics.M0609Kinematics, created on first use
+    scene: Any = None  # world_model.robot.collision_scene.CollisionScene, created on first use
     policy: Any = None  # learned_policy.policy.PlacementPolicy, loaded on first use
     policy_path: str | None = None
     guard: bool = True  # the singularity guard (an ablation turns it off)
@@ -86,6 +87,14 @@ class Cell:
 
             self.kinematics = M0609Kinematics()
         return self.kinematics
+
+    def collision_scene(self) -> Any:
+        """The shared fcl collision scene of the cell (created on first use; planners set its contents)."""
+        if self.scene is None:
+            from world_model.robot.collision_scene import CollisionScene
+
+            self.scene = CollisionScene(self.kin(), self.layout)
+        return self.scene
 
     def placement_policy(self) -> Any:
         """The shipped DQN placement policy, or the one at `policy_path` (loaded on first use)."""

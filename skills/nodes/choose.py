@@ -1,7 +1,9 @@
 """ChoosePlacement (the shipped masked DQN) and ExactPlacement (the constrained exact planner, for a Fallback).
 
 Both respect the graspable predicate: only placements a top-down transfer can reach from the piece's resting
-pose, with room for the fingers, that leave the rest of the figure buildable with the remaining pieces.
+pose after at most two flips on the regrasp stand, with room for the fingers, that leave the rest of the figure
+buildable with the remaining pieces. A piece on the stand goes next, by one of its placements that need the
+fewest further flips (so a flipped piece is not turned again for another choice).
 """
 
 from __future__ import annotations
@@ -11,25 +13,42 @@ from typing import ClassVar
 import numpy as np
 
 from skills.nodes.base import ASSEMBLY_IN, CELL, FAILURES_IO, PIECES_IN, PLAN_IO, cell_of, report
+from skills.nodes.flips import on_stand
 from skills.nodes.geometry import RestingGrid, resting_grid
-from skills.nodes.sequence import first_steps, plan_sequence
+from skills.nodes.sequence import first_steps, flips_needed, plan_sequence
 from trees.engine import Param, Port, Status, SyncAction, register_node
 from world_model.state import AssemblySection, PieceLocation, PiecesSection, PlacementChoice, PlanSection
 
 SUCCESS, FAILURE = Status.SUCCESS, Status.FAILURE
 
 
+RESTING = (PieceLocation.ON_TABLE, PieceLocation.ON_STAND)
+
+
 def table_grids(pieces: PiecesSection, assembly: AssemblySection, table_z: float) -> dict[str, RestingGrid]:
-    """Resting grids of the pieces on the table that are still to be placed."""
+    """Resting grids of the pieces on the table or the stand that are still to be placed."""
     placed = set(assembly.placed_letters)
     return {k: resting_grid(e.cube_centres, e.cube_size, table_z) for k, e in pieces.estimates.items()
-            if e.location is PieceLocation.ON_TABLE and k not in placed}
+            if e.location in RESTING and k not in placed}
+
+
+def stand_piece(grids: dict[str, RestingGrid], layout, table_z: float) -> str | None:
+    """The letter of the piece resting on the regrasp stand, if any."""
+    return next((k for k, g in sorted(grids.items()) if on_stand(g, layout, table_z)), None)
 
 
 def feasible_first_steps(assembly: AssemblySection, grids: dict[str, RestingGrid], layout, rejected) -> list:
-    """(letter, cells) first steps that keep a full constrained build possible, lowest first."""
+    """(letter, cells) first steps that keep a full constrained build possible; with a piece on the stand,
+    only its steps that need the fewest flips."""
     placed = [(p.letter, p.cells) for p in assembly.placed]
-    return first_steps(assembly.figure_cells, placed, grids, layout, rejected)
+    first = stand_piece(grids, layout, layout.table_height)
+    steps = first_steps(assembly.figure_cells, placed, grids, layout, rejected, first_letter=first)
+    if first is None or not steps:
+        return steps
+    occupied = assembly.occupied
+    flips = [flips_needed(grids[k], cells, occupied, layout) for k, cells in steps]
+    fewest = min(f for f in flips if f is not None)
+    return [step for step, f in zip(steps, flips, strict=True) if f == fewest]
 
 
 class _Chooser(SyncAction):
@@ -56,7 +75,8 @@ class ExactPlacement(_Chooser):
         grids = self._grids()
         layout = cell_of(self).layout
         placed = [(p.letter, p.cells) for p in assembly.placed]
-        order = plan_sequence(assembly.figure_cells, placed, grids, layout, veto=plan.rejected)
+        first = stand_piece(grids, layout, layout.table_height)
+        order = plan_sequence(assembly.figure_cells, placed, grids, layout, veto=plan.rejected, first_letter=first)
         if not order:
             report(self, "no_legal_placement",
                    f"no top-down build order for the remaining pieces {sorted(grids)} from their resting poses")

@@ -219,9 +219,10 @@ def has_transfer(grid: RestingGrid, target_cells: Iterable[Cell], occupied: froz
 
 
 def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: frozenset[Cell],
-                   layout: CellLayout) -> list[Transfer]:
+                   layout: CellLayout, table_z: float | None = None) -> list[Transfer]:
     """Every top-down transfer of a resting piece onto `target_cells` of the figure (best grasp first); empty
-    when the placement needs a rotation a top-down grasp cannot give, or no grasp leaves the fingers room."""
+    when the placement needs a rotation a top-down grasp cannot give, or no grasp leaves the fingers room.
+    `table_z` is the height of the table the assembly stands on (default: what the piece rests on)."""
     target = tuple(sorted(tuple(int(v) for v in c) for c in target_cells))
     found = _matching_runs(grid, target, occupied, layout)
     if found is None:
@@ -234,7 +235,8 @@ def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: fr
         pick_pos = grid.world(run.centre) + [0.0, 0.0, run.lift]
         pick_yaw = grid.yaw + (math.pi / 2 if run.axis == 1 else 0.0)
         # The assembly stands on the same table the piece rests on, wherever that table really is.
-        place_pos = assembly_point(layout, target_centre, grid.origin[2] - grid.cube_size / 2) + [0.0, 0.0, run.lift]
+        floor = grid.origin[2] - grid.cube_size / 2 if table_z is None else table_z
+        place_pos = assembly_point(layout, target_centre, floor) + [0.0, 0.0, run.lift]
         place_yaw = pick_yaw - grid.yaw + k * math.pi / 2
         out.append(Transfer(top_down_pose(pick_pos, pick_yaw), top_down_pose(place_pos, place_yaw), run.width, run))
     return out

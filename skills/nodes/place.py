@@ -10,19 +10,37 @@ import numpy as np
 
 from skills.motion.singularity_guard import violations
 from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, PIECES_IO, PLAN_IO, cell_of, report
-from skills.nodes.choose import table_grids
-from skills.nodes.geometry import plan_transfers
+from skills.nodes.choose import RESTING, table_grids
+from skills.nodes.flip_plan import FlipScene, pick_is_clear, plan_flip
+from skills.nodes.flips import on_stand, transfer_chains
+from skills.nodes.geometry import assembly_point, plan_transfers
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal
-from trees.engine import Param, Port, StatefulAction, Status, SyncAction, register_node
+from trees.engine import Condition, Param, Port, StatefulAction, Status, SyncAction, register_node
 from world_model.robot.tooling import RG2
 from world_model.state import GraspPlan, PieceLocation, PlacedPiece
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
 
+def _support(grid, layout, table_z: float) -> float:
+    """The table's height as measured under a resting piece: its bottom, less the stand's height when it
+    rests on the stand."""
+    bottom = float(grid.origin[2]) - grid.cube_size / 2
+    return bottom - layout.regrasp_stand.height if on_stand(grid, layout, table_z) else bottom
+
+
+def flip_scene(pieces, assembly, layout, letter: str, table_z: float) -> FlipScene:
+    """The other resting pieces and the assembly's cubes, for the flip's collision checks."""
+    others = {k: np.asarray(e.cube_centres, dtype=float) for k, e in pieces.estimates.items()
+              if k != letter and e.location in RESTING and k not in assembly.placed_letters}
+    cubes = [assembly_point(layout, c, table_z) for p in assembly.placed for c in p.cells]
+    return FlipScene(others, np.array(cubes).reshape(-1, 3), table_z)
+
+
 @register_node
 class PlanGrasp(SyncAction):
-    """Plans the top-down transfer of world.plan.placement: grasp and release poses with joint solutions."""
+    """Plans how world.plan.placement's piece gets there: the top-down transfer when its rest allows, else the
+    first flip onto the regrasp stand of the shortest flip chain the arm can execute (IK, guard, collisions)."""
 
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, FAILURES_IO)
 
@@ -33,12 +51,19 @@ class PlanGrasp(SyncAction):
         if choice is None:
             report(self, "no_legal_placement", "no placement chosen")
             return FAILURE
-        grids = table_grids(self.read("pieces"), assembly, cell.layout.table_height)
+        nominal = cell.layout.table_height
+        grids = table_grids(self.read("pieces"), assembly, nominal)
         grid = grids.get(choice.letter)
         if grid is None:
             report(self, "piece_not_seen", f"piece {choice.letter} is not known on the table", choice.letter)
             return FAILURE
-        transfers = plan_transfers(grid, choice.cells, assembly.occupied, cell.layout)
+        # The table as measured under this piece (directly, or under the stand it rests on).
+        table_z = _support(grid, cell.layout, nominal)
+        support_z = table_z + (cell.layout.regrasp_stand.height if on_stand(grid, cell.layout, nominal) else 0.0)
+        chains = transfer_chains(grid.cells, choice.cells, assembly.occupied, cell.layout)
+        if chains and chains[0]:
+            return self._plan_flip(cell, plan, grid, chains, table_z)
+        transfers = plan_transfers(grid, choice.cells, assembly.occupied, cell.layout, table_z=table_z)
         if not transfers:
             plan.rejected.add((choice.letter, choice.cells))
             report(self, "not_graspable", f"no top-down grasp moves {choice.letter} onto {list(choice.cells)}",
@@ -46,26 +71,57 @@ class PlanGrasp(SyncAction):
             return FAILURE
         q_now = cell.arm.joint_positions()
         code = "no_ik"
-        high = cell.layout.table_height + cell.motion.transport_height
+        high = table_z + cell.motion.transport_height
+        pick_high = max(high, support_z + cell.motion.transport_height)
+        scene = flip_scene(self.read("pieces"), assembly, cell.layout, choice.letter, table_z)
         best = None
         for transfer in transfers:
             # The fingers are symmetric, so either closing direction grasps; the place pose turns with it.
+            half_open = min(transfer.width / 2 + cell.motion.finger_clearance, RG2.stroke_max / 2)
             for flip in (np.eye(4), np.diag([-1.0, -1.0, 1.0, 1.0])):
                 pick, place = transfer.pick_tcp @ flip, transfer.place_tcp @ flip
-                q_pick, code = joint_goal(cell, at_height(pick, high), q_now, any_closing_direction=False)
+                q_pick, code = joint_goal(cell, at_height(pick, pick_high), q_now, any_closing_direction=False)
                 if q_pick is None:
+                    continue
+                if not pick_is_clear(cell, pick, q_pick, half_open, scene):
+                    code = "collision"
                     continue
                 q_place, code = joint_goal(cell, at_height(place, high), q_pick, any_closing_direction=False)
                 if q_place is None:
                     continue
                 cost = float(np.max(np.abs(q_pick - q_now)) + np.max(np.abs(q_place - q_pick)))
                 if best is None or cost < best[0]:
-                    best = (cost, GraspPlan(choice.letter, pick, place, transfer.width, q_pick, q_place))
+                    best = (cost, GraspPlan(choice.letter, pick, place, transfer.width, q_pick, q_place,
+                                            pick_clear_z=pick_high, support_z=support_z))
             if best is not None:
                 plan.grasp = best[1]
                 return SUCCESS
         plan.rejected.add((choice.letter, choice.cells))
         report(self, code, f"no joint solution for any grasp of {choice.letter}", choice.letter)
+        return FAILURE
+
+    def _plan_flip(self, cell, plan, grid, chains, table_z: float) -> Status:
+        """The first flip of the first chain the arm can execute."""
+        choice, pieces, assembly = plan.placement, self.read("pieces"), self.read("assembly")
+        estimate = pieces.estimates[choice.letter]
+        scene = flip_scene(pieces, assembly, cell.layout, choice.letter, table_z)
+        q_now = cell.arm.joint_positions()
+        code = "no_ik"
+        tried = set()
+        for chain in chains:
+            first = chain[0]
+            key = (first.run.axis, tuple(first.run.centre), first.sign, first.reversed_closing)
+            if key in tried:
+                continue
+            tried.add(key)
+            grasp, code = plan_flip(cell, grid, first, np.asarray(estimate.cube_centres, dtype=float), q_now, scene,
+                                    choice.letter, table_z, len(chain) - 1)
+            if grasp is not None:
+                plan.grasp = grasp
+                return SUCCESS
+        plan.rejected.add((choice.letter, choice.cells))
+        report(self, code, f"no executable flip of {choice.letter} onto the stand for {list(choice.cells)}",
+               choice.letter)
         return FAILURE
 
 
@@ -95,21 +151,35 @@ class RegraspIfSingular(SyncAction):
 
 
 def transfer_steps(grasp: GraspPlan, cell) -> list[Step]:
-    """The motion steps of one pick and place."""
+    """The motion steps of one pick and place (a flip onto the stand, or the insertion)."""
     m = cell.motion
     high = cell.layout.table_height + m.transport_height
+    pick_high = grasp.pick_clear_z if grasp.pick_clear_z is not None else high
     open_width = min(grasp.width + 2 * m.finger_clearance, RG2.stroke_max)
-    release = grasp.place_tcp.copy()
-    release[2, 3] += m.release_clearance
-    near = release.copy()
-    near[2, 3] += 0.012
-    return [
+    pick_steps = [
         Step("open", "open", width=open_width),
         Step("approach", "joint", joints=grasp.pick_joints),
         Step("descend", "line", tcp=grasp.pick_tcp),
         Step("grasp", "grip", width=max(grasp.width - m.grip_squeeze, 0.0), force=m.grip_force),
         Step("settle", "dwell", seconds=m.grip_settle, held=True),
-        Step("lift", "line", tcp=at_height(grasp.pick_tcp, high), held=True),
+        Step("lift", "line", tcp=at_height(grasp.pick_tcp, pick_high), held=True),
+    ]
+    if grasp.kind == "flip":
+        retract, up = grasp.retract_tcps
+        return [
+            *pick_steps,
+            Step("tilt", "joint", joints=grasp.place_joints, held=True),
+            Step("lower", "line", tcp=grasp.place_tcp, speed=m.slow_line_speed, held=True),
+            Step("release", "open", width=open_width),
+            Step("retract", "line", tcp=retract),
+            Step("clear", "line", tcp=up),
+        ]
+    release = grasp.place_tcp.copy()
+    release[2, 3] += m.release_clearance
+    near = release.copy()
+    near[2, 3] += 0.012
+    return [
+        *pick_steps,
         Step("transport", "joint", joints=grasp.place_joints, held=True),
         Step("lower", "line", tcp=near, held=True),
         Step("insert", "line", tcp=release, speed=m.slow_line_speed, held=True),
@@ -152,7 +222,7 @@ class Place(StatefulAction):
         letter = plan.grasp.letter
         outcome = self.runner.poll(self.clock.now())
         index = self.runner.index
-        if index >= 5 and letter in pieces.estimates and pieces.estimates[letter].location is PieceLocation.ON_TABLE:
+        if index >= 5 and letter in pieces.estimates and pieces.estimates[letter].location in RESTING:
             pieces.set_location(letter, PieceLocation.IN_GRIPPER)
         if outcome == "running":
             return RUNNING
@@ -163,9 +233,17 @@ class Place(StatefulAction):
                 pieces.set_location(letter, PieceLocation.UNKNOWN)
             report(self, outcome.code, outcome.message, letter)
             return FAILURE
+        plan.regrasps += plan.grasp.regrasps
+        plan.last_kind = plan.grasp.kind
+        if plan.grasp.kind == "flip":
+            # Dead reckoning: the piece lies where the flip put it until the next look says otherwise.
+            estimate = pieces.estimates[letter]
+            estimate.cube_centres = np.asarray(plan.grasp.result_centres, dtype=float).copy()
+            estimate.location = PieceLocation.ON_STAND
+            estimate.last_seen = self.clock.now()
+            return SUCCESS
         assembly.placed.append(PlacedPiece(letter, plan.placement.cells, self.clock.now()))
         pieces.set_location(letter, PieceLocation.PLACED)
-        plan.regrasps += plan.grasp.regrasps
         return SUCCESS
 
     def on_halted(self) -> None:
@@ -173,3 +251,15 @@ class Place(StatefulAction):
         runner = getattr(self, "runner", None)
         if runner is not None:
             runner.halt()
+
+
+@register_node
+class LastTransferWasFlip(Condition):
+    """SUCCESS when the transfer Place last completed set the piece down on the regrasp stand (nothing was
+    added to the assembly, so there is nothing to verify)."""
+
+    PORTS: ClassVar[tuple[Port, ...]] = (PLAN_IO,)
+
+    def check(self) -> bool:
+        """Whether the last completed transfer was a flip."""
+        return self.read("plan").last_kind == "flip"

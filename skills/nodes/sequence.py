@@ -1,10 +1,13 @@
 """The exact placement planner under the robot's constraints, as pure functions: an order of top-down
 transfers that fills the figure, where each step can be lowered straight down, rests on what is there,
-is reachable from the piece's resting pose by a quarter turn, and leaves the fingers room.
+is reachable from the piece's resting pose by at most two flips on the stand and a quarter turn, and leaves
+the fingers room.
 
 It filters the figure's exact-cover solutions (world_model.puzzle.solver, cached per figure) to those that
-agree with the placed pieces and whose every remaining placement a quarter turn reaches, then searches an
-executable order of each (at most 2^7 states) with the finger-room check as the feasibility hook.
+agree with the placed pieces and whose every remaining placement the flips and a quarter turn reach, then
+searches an executable order of each (at most 2^7 states) with the finger-room check as the feasibility hook.
+A piece's flips happen right before its insertion, so the stand is free for every piece but the first step's
+(`first_letter`: the piece already on the stand must go next).
 """
 
 from __future__ import annotations
@@ -12,7 +15,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from functools import cache
 
-from skills.nodes.geometry import QUARTER_TURNS, RestingGrid, has_transfer
+from skills.nodes.flips import MAX_FLIPS, reachable_rests, transfer_chains
+from skills.nodes.geometry import QUARTER_TURNS, RestingGrid
 from world_model.cell_layout import CellLayout
 from world_model.puzzle.board import board_of
 from world_model.puzzle.rotations import normalize
@@ -29,16 +33,25 @@ def figure_solutions(figure_cells: tuple[Cell, ...]) -> tuple[tuple[tuple[str, t
     return tuple(tuple((p.piece, p.cells) for p in sol) for sol in solutions(figure_cells))
 
 
-def reachable_shapes(grid: RestingGrid) -> frozenset[tuple[Cell, ...]]:
-    """Normalised shapes a top-down grasp can turn a resting piece into (quarter turns about the vertical)."""
+def reachable_shapes(grid: RestingGrid, layout: CellLayout | None = None,
+                     max_flips: int = MAX_FLIPS) -> frozenset[tuple[Cell, ...]]:
+    """Normalised shapes a resting piece can be turned into: quarter turns about the vertical of every rest
+    at most `max_flips` flips on the stand reach (without a layout: quarter turns only)."""
     import numpy as np
 
-    cells = np.array(grid.cells, dtype=int)
-    return frozenset(normalize(cells @ turn.T) for turn in QUARTER_TURNS)
+    rests = {grid.cells} if layout is None or max_flips == 0 else reachable_rests(grid.cells, layout, max_flips)
+    return frozenset(normalize(np.array(rest, dtype=int) @ turn.T) for rest in rests for turn in QUARTER_TURNS)
+
+
+def flips_needed(grid: RestingGrid, cells, occupied: frozenset[Cell], layout: CellLayout,
+                 max_flips: int = MAX_FLIPS) -> int | None:
+    """Fewest flips after which a top-down transfer moves the piece onto `cells` (None: not within max_flips)."""
+    chains = transfer_chains(grid.cells, cells, occupied, layout, max_flips)
+    return len(chains[0]) if chains else None
 
 
 def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[str, RestingGrid],
-           layout: CellLayout, veto: frozenset) -> list[Step] | None:
+           layout: CellLayout, veto: frozenset, first_letter: str | None = None) -> list[Step] | None:
     dead: set[int] = set()
 
     def dfs(done: int, occ: frozenset[Cell]) -> list[Step] | None:
@@ -48,12 +61,12 @@ def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[s
             return None
         occ_mask = board.mask_of(occ)
         for i, (letter, cells) in enumerate(steps):
-            if done >> i & 1 or (done == 0 and (letter, cells) in veto):
+            if done >> i & 1 or (done == 0 and ((letter, cells) in veto or first_letter not in (None, letter))):
                 continue
             pid = board.id_of_cells(letter, cells)
             if pid is None or not board.buildable_now(pid, occ_mask):
                 continue
-            if not has_transfer(grids[letter], cells, occ, layout):
+            if not transfer_chains(grids[letter].cells, cells, occ, layout, MAX_FLIPS):
                 continue
             rest = dfs(done | 1 << i, occ | frozenset(cells))
             if rest is not None:
@@ -65,11 +78,12 @@ def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[s
 
 
 def candidate_solutions(figure_cells: Iterable[Cell], placed: Iterable[Step],
-                        grids: Mapping[str, RestingGrid]) -> list[list[Step]]:
-    """The remaining steps of every solution that keeps the placed pieces and that quarter turns can reach."""
+                        grids: Mapping[str, RestingGrid], layout: CellLayout | None = None) -> list[list[Step]]:
+    """The remaining steps of every solution that keeps the placed pieces and that flips (with a layout) and
+    quarter turns can reach."""
     figure = tuple(sorted(tuple(c) for c in figure_cells))
     placed_set = {(k, tuple(sorted(c))) for k, c in placed}
-    shapes = {k: reachable_shapes(g) for k, g in grids.items()}
+    shapes = {k: reachable_shapes(g, layout) for k, g in grids.items()}
     out = []
     for sol in figure_solutions(figure):
         rest = []
@@ -87,30 +101,33 @@ def candidate_solutions(figure_cells: Iterable[Cell], placed: Iterable[Step],
 
 
 def plan_sequence(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
-                  layout: CellLayout, veto: set | frozenset = frozenset()) -> list[Step] | None:
+                  layout: CellLayout, veto: set | frozenset = frozenset(),
+                  first_letter: str | None = None) -> list[Step] | None:
     """An executable order of transfers of the pieces in `grids` filling the rest of the figure after the
-    `placed` (letter, cells) steps, or None; its first step avoids the `veto` (letter, cells) pairs."""
+    `placed` (letter, cells) steps, or None; its first step avoids the `veto` (letter, cells) pairs and, when
+    given, moves `first_letter`."""
     placed = [(k, tuple(sorted(c))) for k, c in placed]
     board = board_of(tuple(figure_cells))
     occupied = frozenset(c for _, cells in placed for c in cells)
-    for rest in candidate_solutions(figure_cells, placed, grids):
-        order = _order(rest, occupied, board, grids, layout, frozenset(veto))
+    for rest in candidate_solutions(figure_cells, placed, grids, layout):
+        order = _order(rest, occupied, board, grids, layout, frozenset(veto), first_letter)
         if order is not None:
             return order
     return None
 
 
 def first_steps(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
-                layout: CellLayout, veto: set | frozenset = frozenset(), limit: int = 64) -> list[Step]:
+                layout: CellLayout, veto: set | frozenset = frozenset(), limit: int = 64,
+                first_letter: str | None = None) -> list[Step]:
     """Distinct next steps that start some executable completion (at most `limit` solutions examined in
-    full), for a chooser to pick among."""
+    full), for a chooser to pick among; only steps of `first_letter` when given."""
     placed = [(k, tuple(sorted(c))) for k, c in placed]
     board = board_of(tuple(figure_cells))
     occupied = frozenset(c for _, cells in placed for c in cells)
     found: dict[Step, None] = {}
     examined = 0
-    for rest in candidate_solutions(figure_cells, placed, grids):
-        starts = [s for s in rest if s not in found and s not in veto]
+    for rest in candidate_solutions(figure_cells, placed, grids, layout):
+        starts = [s for s in rest if s not in found and s not in veto and first_letter in (None, s[0])]
         for start in starts:
             order = _order([start, *[s for s in rest if s != start]], occupied, board, grids, layout, frozenset())
             if order is not None and order[0] == start:

@@ -9,8 +9,10 @@ from trees.wiring import build_run, execute
 MISSIONS = Path(__file__).resolve().parents[2] / "trees" / "missions"
 
 
-def test_an_infeasible_layout_ends_with_a_sequence_failure_not_a_hang():
-    run = build_run(MISSIONS / "assemble_cube.yaml", seed=0, overrides={"log_path": None})
+def test_an_infeasible_target_ends_with_a_sequence_failure_not_a_hang():
+    # With flips on the stand every random layout of the cube can be built; a figure without a solution cannot.
+    slab = Path(__file__).with_name("slab.yaml")
+    run = build_run(MISSIONS / "assemble_cube.yaml", seed=0, overrides={"log_path": None, "figure": str(slab)})
     report = execute(run, max_ticks=2000)
     assert not report.success and report.stopped_by == "finished"
     assert report.failures["sequence"] >= 1

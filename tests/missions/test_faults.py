@@ -23,8 +23,9 @@ CASES: dict[str, tuple[dict, dict[str, int], list[str]]] = {
     "camera_blackout": ({"when": {"event": "capture", "count": 1}}, {"perception/missed": 1}, ["re_perceive"]),
     "missed_detection": ({"when": {"event": "capture", "count": 1}}, {}, []),
     "swapped_detection": ({"when": {"event": "capture", "count": 1}}, {}, []),
-    # A 1 cm pose error puts the fingers onto the piece: the descent stalls, Recover looks again.
-    "pose_noise": ({"when": {"event": "capture", "count": 1}}, {"execution/driver_error": 1}, ["re_perceive"]),
+    # A 1 cm / 5 deg error on the first capture: on this layout the first transfer still succeeds (measured;
+    # before the pick clearance check a finger landed on the piece here), so nothing is recorded.
+    "pose_noise": ({"when": {"event": "capture", "count": 1}}, {}, []),
     "ik_error": ({"when": {"event": "move_joint", "count": 2}}, {}, []),
     "driver_error": ({"when": {"event": "move_joint", "count": 3}}, {"execution/driver_error": 1}, ["re_perceive"]),
     "arm_timeout": ({"when": {"event": "move_joint", "count": 3}, "params": {"duration": 3.0}},
@@ -44,6 +45,5 @@ def test_fault_is_recovered_and_the_piece_placed(kind):
     assert report.failure_kinds == failures
     assert [r[2] for r in report.remedies] == remedies
     assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
-    # The one collision is the pose-noise case: a finger lands on the piece before the descent stalls.
-    assert report.collisions == (1 if kind == "pose_noise" else 0)
+    assert report.collisions == 0
     assert report.joint_limit_violations == 0

@@ -80,7 +80,7 @@ def robot_primitives(urdf_path: Path = URDF_PATH) -> tuple[Primitive, ...]:
 
 @dataclass(frozen=True, slots=True)
 class Obstacle:
-    """A box in the cell: name, group ('table', 'fixture', 'assembly', 'piece:<id>'), centre, half extents
+    """A box in the cell: name, group ('table', 'fixture', 'stand', 'assembly', 'piece:<id>'), centre, half extents
     along its own axes, and its rotation (identity: axis-aligned)."""
 
     name: str
@@ -131,15 +131,18 @@ def cube_obstacles(centers, size: float, group: str, slack: float = CUBE_CONTACT
 
 
 def layout_obstacles(layout: CellLayout = DEFAULT_LAYOUT) -> list[Obstacle]:
-    """The table top (z <= table_height) and the L-shaped fixture at the assembly corner."""
+    """The table top (z <= table_height), the L-shaped fixture at the assembly corner and the regrasp stand."""
     tx, ty = layout.table_size
     top = layout.table_height
     s, t, h = layout.cube_size, layout.fixture_thickness, layout.fixture_height
     ox, oy, oz = layout.assembly_origin
+    stand = layout.regrasp_stand
     return [
         Obstacle("table", "table", (0.0, 0.0, top - 0.025), (tx / 2, ty / 2, 0.025)),
         Obstacle("fixture_x", "fixture", (ox - t / 2, oy + (3 * s - t) / 2, top + h / 2), (t / 2, (3 * s + t) / 2, h / 2)),
         Obstacle("fixture_y", "fixture", (ox + 3 * s / 2, oy - t / 2, top + h / 2), (3 * s / 2, t / 2, h / 2)),
+        Obstacle("regrasp_stand", "stand", (stand.center[0], stand.center[1], top + stand.height / 2),
+                 (stand.size[0] / 2, stand.size[1] / 2, stand.height / 2)),
     ]
 
 

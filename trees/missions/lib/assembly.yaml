@@ -1,8 +1,9 @@
 # The assembly tree every assembly mission shares (included, not run on its own). Each cycle looks at the
 # table, chooses a placement (the shipped DQN on the cube; the exact constrained planner when the DQN has no
-# graspable choice or the figure is not the cube), plans the top-down transfer, checks it against the
-# singularity guard, places and verifies the piece; a failed cycle goes to Recover, which gives up when its
-# budget is spent.
+# graspable choice or the figure is not the cube), plans the next transfer (the top-down insertion, or when the
+# piece's rest cannot reach the placement, a flip onto the regrasp stand), checks it against the singularity
+# guard, executes it and verifies an inserted piece (a flip ends the cycle: the next one looks again and picks
+# the piece from the stand); a failed cycle goes to Recover, which gives up when its budget is spent.
 description: Shared assembly subtrees.
 subtrees:
   PlaceOne:
@@ -17,7 +18,11 @@ subtrees:
         - PlanGrasp: {name: plan_grasp}
         - RegraspIfSingular: {name: guard}
         - Place: {name: place}
-        - Verify: {name: verify}
+        - Fallback:
+            name: check
+            children:
+              - LastTransferWasFlip: {name: flipped}
+              - Verify: {name: verify}
   Assemble:
     Sequence:
       children:
