@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
@@ -10,7 +11,7 @@ from scipy.spatial.transform import Rotation, Slerp
 from drivers.interfaces import Arm, CartesianSolver, DriverError, IKError, JointTrajectory, MotionStatus
 from drivers.sim.m0609_model import JOINT_LIMITS, JOINT_NAMES, VELOCITY_FEEDFORWARD, VELOCITY_LIMITS
 from drivers.sim.scene import TCP_SITE
-from drivers.sim.world import SimWorld
+from drivers.sim.world import Command, SimWorld, index_or_slice
 
 START_TOLERANCE = 0.05  # rad: a trajectory must start where the arm is
 SETTLE_POSITION = 3e-4  # rad (0.15 mm at the TCP at half reach)
@@ -40,6 +41,39 @@ def _check_trajectory(traj: JointTrajectory, q_now: np.ndarray) -> None:
                               f"above its limit {VELOCITY_LIMITS[joint]:.3f}")
 
 
+@dataclass(frozen=True, slots=True)
+class ServoTrack:
+    """A joint trajectory prepared for the position servos: segment durations and velocity feed-forward."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    segment_time: np.ndarray  # (N - 1,) s
+    feedforward: np.ndarray  # (N - 1, 6): VELOCITY_FEEDFORWARD times each segment's velocity
+
+    @classmethod
+    def of(cls, traj: JointTrajectory) -> ServoTrack:
+        """Precompute what every control step of `traj` needs."""
+        segment_time = np.diff(traj.times)
+        velocity = np.diff(traj.positions, axis=0) / segment_time[:, None]
+        return cls(traj.times, traj.positions, segment_time, VELOCITY_FEEDFORWARD * velocity)
+
+    def targets(self, elapsed: np.ndarray) -> np.ndarray:
+        """Servo commands (position + velocity feed-forward) at the times `elapsed` (each < the duration), one
+        row each; bit for bit `sample(e) + VELOCITY_FEEDFORWARD * sample_velocity(e)` of the trajectory."""
+        times, positions = self.times, self.positions
+        if len(times) == 1:
+            return np.repeat(positions[:1] + 0.0, len(elapsed), axis=0)
+        j = np.searchsorted(times, elapsed, side="right") - 1
+        started = elapsed[0] > times[0]
+        if not started:
+            j = np.maximum(j, 0)
+        w = ((elapsed - times[j]) / self.segment_time[j])[:, None]
+        rows = (1.0 - w) * positions[j] + w * positions[j + 1] + self.feedforward[j]
+        if not started:
+            rows[elapsed <= times[0]] = positions[0] + 0.0  # before the start: the first point, no velocity
+        return rows
+
+
 def time_line_path(qs: np.ndarray, length: float, speed: float, rot_angle: float) -> np.ndarray:
     """Time stamps for waypoints spaced evenly along a path, with a cosine speed profile at mean `speed`,
     slowed where needed so no joint exceeds its velocity limit."""
@@ -63,8 +97,9 @@ class SimArm(Arm):
     def __init__(self, world: SimWorld, solver: CartesianSolver | None = None) -> None:
         self._world = world
         self._solver = solver
-        self._act = np.array([world.model.actuator(f"act_{n}").id for n in JOINT_NAMES])
+        self._act = index_or_slice(np.array([world.model.actuator(f"act_{n}").id for n in JOINT_NAMES]))
         self._trajectory: JointTrajectory | None = None
+        self._track: ServoTrack | None = None
         self._t0 = 0.0
         self._hold = world.arm_q()
         self._status = MotionStatus.IDLE
@@ -96,6 +131,7 @@ class SimArm(Arm):
         """Validate (limits, velocities, start point) and start following `trajectory`."""
         _check_trajectory(trajectory, self.joint_positions())
         self._trajectory = trajectory
+        self._track = ServoTrack.of(trajectory)
         self._t0 = self._world.time
         self._status = MotionStatus.MOVING
         self._error = ""
@@ -140,6 +176,7 @@ class SimArm(Arm):
         if self._status == MotionStatus.MOVING:
             self._status = MotionStatus.STOPPED
         self._trajectory = None
+        self._track = None
 
     def status(self) -> MotionStatus:
         """IDLE, MOVING, DONE (settled at the goal), STOPPED or FAILED."""
@@ -150,25 +187,29 @@ class SimArm(Arm):
         """Why the last motion failed."""
         return self._error
 
-    def _control(self, t: float) -> None:
-        ctrl = self._world.data.ctrl
+    def _control(self, times: np.ndarray) -> Command:
         traj = self._trajectory
         if traj is None:
-            ctrl[self._act] = self._hold
-            return
-        elapsed = t - self._t0
-        ctrl[self._act] = traj.sample(elapsed) + VELOCITY_FEEDFORWARD * traj.sample_velocity(elapsed)
-        if elapsed < traj.duration:
-            return
+            self._world.data.ctrl[self._act] = self._hold
+            return Command(len(times))
+        elapsed = times - self._t0
+        moving = int(np.searchsorted(elapsed, traj.duration, side="left"))  # steps that start before the end
+        if moving:
+            return Command(moving, self._act, self._track.targets(elapsed[:moving]))
+        # Past the end the command is the goal; whether the arm settled is checked before every step.
+        e = float(elapsed[0])
+        self._world.data.ctrl[self._act] = traj.sample(e) + VELOCITY_FEEDFORWARD * traj.sample_velocity(e)
         goal = traj.positions[-1]
         q, qd = self._world.arm_q(), self._world.arm_qd()
         if np.max(np.abs(q - goal)) < SETTLE_POSITION and np.max(np.abs(qd)) < SETTLE_VELOCITY:
             self._finish(MotionStatus.DONE, goal, "")
-        elif elapsed > traj.duration + SETTLE_TIMEOUT:
+        elif e > traj.duration + SETTLE_TIMEOUT:
             self._finish(MotionStatus.FAILED, q, f"did not settle within {SETTLE_TIMEOUT} s of the trajectory end")
+        return Command(1)
 
     def _finish(self, status: MotionStatus, hold: np.ndarray, error: str) -> None:
         self._status = status
         self._hold = hold
         self._error = error
         self._trajectory = None
+        self._track = None

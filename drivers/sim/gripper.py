@@ -14,7 +14,7 @@ import numpy as np
 
 from drivers.interfaces import Gripper, MotionStatus
 from drivers.sim.scene import FINGER_GEOMS, FINGER_JOINTS, GRIP_ACTUATOR
-from drivers.sim.world import SimWorld
+from drivers.sim.world import Command, SimWorld
 from world_model.robot.tooling import FORCE_LAW, RG2
 
 CONTROL_PERIOD = 0.01  # s, the force law's rate
@@ -37,6 +37,7 @@ class SimGripper(Gripper):
         self._gripping = False
         self._law = FORCE_LAW
         self._limit = RG2.force_max
+        self._written_limit = float("nan")  # the force limit last written into the model
         self._measured = 0.0
         self._commanded_at = world.time
         self._next_control = 0.0
@@ -99,12 +100,19 @@ class SimGripper(Gripper):
         adr = adr[adr >= 0]
         return float(d.efc_force[adr].sum()) if len(adr) else 0.0
 
-    def _control(self, t: float) -> None:
+    def _control(self, times: np.ndarray) -> Command:
         m, d = self._world.model, self._world.data
-        if t >= self._next_control - 1e-12:
-            self._next_control = t + CONTROL_PERIOD
+        now = times[0]
+        # (A clock set back, as the backend does after settling the scene, restarts the law's schedule.)
+        if now >= self._next_control - 1e-12 or now < self._next_control - CONTROL_PERIOD - 1e-12:
+            self._next_control = float(now) + CONTROL_PERIOD
             self._measured = self._pad_force()
             if self._gripping:
                 self._limit = self._law.command(self._measured)
-        m.actuator_forcerange[self._act] = (-self._limit, self._limit)
+        if self._limit != self._written_limit:
+            m.actuator_forcerange[self._act] = (-self._limit, self._limit)
+            self._written_limit = self._limit
         d.ctrl[self._act] = self._target
+        # The force law's next update ends the span in which these commands hold.
+        due = int(np.searchsorted(times, self._next_control - 1e-12, side="left"))
+        return Command(max(due, 1))
