@@ -16,7 +16,8 @@ Usage: python benchmarks/perception.py [--scenes 200] [--views 4] [--assembly-ev
 
 `--missions N` instead runs the cube mission on the camera for N seeds (trees/missions/assemble_cube.yaml with
 `perception: camera` and the hand-eye calibration driven on the scene's chessboard first) and scores every
-observation the skills received against ground truth: the errors the skills really act on.
+observation the skills received against ground truth: the errors the skills really act on; each seed is also
+run on the test-only ground-truth oracle for comparison.
 """
 
 from __future__ import annotations
@@ -162,7 +163,9 @@ def mission_views(seeds: list[int]) -> int:
         t, r = hand_eye_error(run.world.map.camera_mounting, run.backend.ground_truth().camera_mounting)
         mount_t.append(t)
         mount_r.append(r)
-        outcomes.append((seed, report.verified_placed, report.pieces_total, report.success, sum(report.failures.values())))
+        oracle = execute(build_run("trees/missions/assemble_cube.yaml", seed=seed,
+                                   overrides={"perception": "ground_truth", "log_path": None}))
+        outcomes.append((seed, report, oracle))
     mm, deg = 1000.0, np.degrees(1.0)
     print(f"{'metric (camera missions, vs ground truth)':48s} {'median':>9s} {'p95':>9s} {'max':>9s}")
     for name, values, scale in (("look: worst cube-centre error (mm)", look_max, mm),
@@ -173,11 +176,17 @@ def mission_views(seeds: list[int]) -> int:
                                 ("observe CPU ms per view", observe_ms, 1.0)):
         v = np.asarray(values) * scale
         print(f"{name:48s} {np.median(v):9.2f} {np.percentile(v, 95):9.2f} {np.max(v):9.2f}")
-    for seed, verified, total, success, failures in outcomes:
-        print(f"seed {seed}: {'SUCCESS' if success else 'FAILURE'}, verified {verified}/{total}, failures {failures}")
-    done = sum(1 for o in outcomes if o[3])
-    print(f"missions {done}/{len(outcomes)}; look median {np.median(look_max) * mm:.2f} mm worst cube, "
-          f"p95 {np.percentile(look_max, 95) * mm:.2f} mm over {len(look_max)} observations")
+    print(f"{'seed':>5s} {'camera':>8s} {'verified':>9s} {'failures':>9s} {'robot s':>8s} | {'oracle':>8s} {'verified':>9s} "
+          f"{'failures':>9s} {'robot s':>8s}")
+    for seed, camera, oracle in outcomes:
+        print(f"{seed:5d} " + " | ".join(
+            f"{'SUCCESS' if r.success else 'FAILURE':>8s} {r.verified_placed:>7d}/7 {sum(r.failures.values()):9d} "
+            f"{r.robot_time:8.1f}" for r in (camera, oracle)))
+    done = sum(1 for _, camera, _ in outcomes if camera.success)
+    oracle_done = sum(1 for _, _, oracle in outcomes if oracle.success)
+    print(f"missions on the camera {done}/{len(outcomes)} (oracle {oracle_done}/{len(outcomes)}); look median "
+          f"{np.median(look_max) * mm:.2f} mm worst cube, p95 {np.percentile(look_max, 95) * mm:.2f} mm over "
+          f"{len(look_max)} observations")
     return 0
 
 

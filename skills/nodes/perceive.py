@@ -28,6 +28,8 @@ from world_model.robot.tooling import RG2
 from world_model.state import PieceLocation
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
+# Azimuths (deg) of the oblique staging views: from the robot's side and from the far side, both reachable.
+OBLIQUE_AZIMUTHS = (260.0, 140.0)
 
 
 class _Look(StatefulAction):
@@ -36,10 +38,19 @@ class _Look(StatefulAction):
     def _look_target(self) -> tuple[float, float]:
         raise NotImplementedError
 
-    def _go_to(self, target: tuple[float, float]) -> None:
+    _optional = False
+
+    def _go_to(self, target: tuple[float, float] | np.ndarray, optional: bool = False) -> None:
+        # A target is a point on the table to look down at from the view height, or a 4x4 camera pose.
         self._targets.append(target)
+        self._optional = optional
         cell = cell_of(self)
-        tcp = view_tcp(cell, target, cell.motion.view_height, camera_mounting(cell, self.read("map")))
+        mounting = camera_mounting(cell, self.read("map"))
+        if isinstance(target, np.ndarray):
+            tcp = target @ np.linalg.inv(mounting)
+            tcp[:3, 3] += tcp[:3, 2] * RG2.flange_to_tcp
+        else:
+            tcp = view_tcp(cell, target, cell.motion.view_height, mounting)
         steps = [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)]
         self.runner = StepRunner(cell, steps, self.clock.now())
 
@@ -55,19 +66,22 @@ class _Look(StatefulAction):
         outcome = self.runner.poll(self.clock.now())
         if outcome == "running":
             return RUNNING
-        if isinstance(outcome, StepFailure):
+        if isinstance(outcome, StepFailure) and not (self._optional and outcome.code in ("no_ik", "singular")):
             report(self, outcome.code, outcome.message)
             return FAILURE
         self.read("plan").trajectory_length += self.runner.tcp_travel
-        self.views.append(capture_view(cell_of(self), camera_mounting(cell_of(self), self.read("map"))))
+        if not isinstance(outcome, StepFailure):
+            self.views.append(capture_view(cell_of(self), camera_mounting(cell_of(self), self.read("map"))))
         following = self.next_target()
         if following is not None:
-            self._go_to(following)
+            target, optional = following
+            self._go_to(target, optional)
             return RUNNING
         return self.after_capture(self.views)
 
-    def next_target(self) -> tuple[float, float] | None:
-        """Another place to look after the views so far (None: done)."""
+    def next_target(self) -> tuple[tuple[float, float] | np.ndarray, bool] | None:
+        """Another view after the views so far, and whether it may be skipped when the arm cannot reach it
+        (None: done)."""
         return None
 
     def on_halted(self) -> None:
@@ -84,6 +98,7 @@ class Perceive(_Look):
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("min_pieces", int, 1, doc="FAILURE when fewer pieces still to place are seen"),
         Param("search", bool, True, doc="when pieces are missing, also look around the assembly and the regrasp area"),
+        Param("oblique_views", int, 2, doc="oblique views of the staging area taken one by one while pieces are missing"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, PIECES_IO, ASSEMBLY_IN, MAP_IO, PLAN_IO, FAILURES_IO)
 
@@ -94,33 +109,47 @@ class Perceive(_Look):
         placed = set(self.read("assembly").placed_letters)
         return tuple(k for k in PIECE_LETTERS if k not in placed)
 
-    def next_target(self) -> tuple[float, float] | None:
-        """After the staging view: the regrasp stand when a piece is believed on it; then, when pieces are still
-        missing, the assembly's surroundings and the regrasp area (the stand stands in it)."""
+    def next_target(self) -> tuple[tuple[float, float] | np.ndarray, bool] | None:
+        """After the staging view: the regrasp stand when a piece is believed on it; oblique views of the staging
+        area while pieces are still missing (a top view does not see the side faces that tell tall pieces
+        apart); then the assembly's surroundings and the regrasp area (the stand stands in it)."""
         layout = cell_of(self).layout
         stand = layout.regrasp_stand.center
         if not hasattr(self, "_planned"):
             self._planned: list[tuple[float, float]] = []
+            self._obliques = list(self._oblique_poses())
             if self.read("pieces").at(PieceLocation.ON_STAND):
                 self._planned.append(stand)
         if self._planned:
-            return self._planned.pop(0)
+            return self._planned.pop(0), False
+        if self._obliques or (self.params["search"] and not getattr(self, "_searched", False)):
+            letters = self._letters()
+            try:
+                seen = {o.letter for o in cell_of(self).observer.observe(self.views, letters)}
+            except RuntimeError:
+                return None
+            if not set(letters) - seen:
+                return None
+            if self._obliques:
+                return self._obliques.pop(0), True
         if not self.params["search"] or getattr(self, "_searched", False):
-            return None
-        letters = self._letters()
-        try:
-            seen = {o.letter for o in cell_of(self).observer.observe(self.views, letters)}
-        except RuntimeError:
-            return None
-        if not set(letters) - seen:
             return None
         self._searched = True
         centre = layout.cell_center((1, 1, 0))
         self._planned = [] if self._looked_at(stand) else [layout.regrasp.center]
-        return centre[0] - 0.05, centre[1]
+        return (centre[0] - 0.05, centre[1]), False
+
+    def _oblique_poses(self) -> list[np.ndarray]:
+        from skills.perception.viewpoints import inspection_poses
+
+        layout = cell_of(self).layout
+        table_z = self.read("map").table_z
+        target = np.array([*layout.staging.center, layout.table_height if table_z is None else table_z])
+        count = self.params["oblique_views"]
+        return inspection_poses(target, count, 0.55, 30.0, azimuths=OBLIQUE_AZIMUTHS, top_offsets=()) if count else []
 
     def _looked_at(self, target: tuple[float, float]) -> bool:
-        return target in getattr(self, "_targets", [])
+        return any(isinstance(t, tuple) and t == target for t in getattr(self, "_targets", []))
 
     def after_capture(self, views) -> Status:
         cell, pieces = cell_of(self), self.read("pieces")

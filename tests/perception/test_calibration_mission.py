@@ -7,9 +7,10 @@ import pytest
 
 from skills.perception.calibration import hand_eye_error, load_calibration
 from trees.wiring import build_run, execute
+from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name
 
 
-@pytest.mark.parametrize("seed", [3])
+@pytest.mark.parametrize("seed", [3, 6])
 def test_calibration_mission_recovers_the_mounting(seed, tmp_path):
     run = build_run("trees/missions/calibrate.yaml", seed=seed, overrides={"log_path": None})
     node = next(n for n in run.mission.tree if n.type_name == "CalibrateHandEye")
@@ -27,6 +28,13 @@ def test_calibration_mission_recovers_the_mounting(seed, tmp_path):
     saved = load_calibration(path)
     np.testing.assert_allclose(saved.camera_to_flange, run.world.map.camera_mounting, atol=1e-9)
     assert abs(saved.intrinsics.fx - run.backend.camera.intrinsics.fx) < 0.03 * run.backend.camera.intrinsics.fx
-    # The look that follows sees the pieces with the new mounting.
-    assert len(run.world.pieces.estimates) >= 5
+    # The look that follows (the camera pipeline, oblique views while pieces are missing) sees every piece
+    # with the new mounting, within 2 mm of the truth at every cube.
+    truth = run.backend.ground_truth()
+    assert sorted(run.world.pieces.estimates) == sorted(PIECE_LETTERS)
+    for letter, estimate in run.world.pieces.estimates.items():
+        cells = np.asarray(piece_by_name(letter).cells, float) * truth.domain.pieces[letter].cube_size
+        true = cells @ truth.piece_poses[letter][:3, :3].T + truth.piece_poses[letter][:3, 3]
+        error = np.max(np.min(np.linalg.norm(true[:, None] - estimate.cube_centres[None], axis=2), axis=1))
+        assert error < 0.002, (letter, error)
     del stored_t
