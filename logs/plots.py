@@ -111,32 +111,44 @@ def plot_joints(log: RunLog, path: Path) -> Path:
 
 
 def plot_placements(log: RunLog, path: Path) -> Path:
-    """Each placement decision over time: chosen Q-value (with the best alternatives) and the mask size."""
+    """The placement decisions over time: assembly progress (pieces placed, from the world snapshots) with each
+    decision marked by piece and chooser, then the chosen Q-value and the mask size where the chooser gave them."""
     decisions = log.placements()
+    snapshots = log.world_snapshots()
     plt, fig = _figure(11, 5)
-    ax_q = fig.add_subplot(211)
-    ax_m = fig.add_subplot(212, sharex=ax_q)
-    if not decisions:
-        _empty(ax_q, "no placement decisions logged")
-        _empty(ax_m, "")
+    ax_p = fig.add_subplot(211)
+    ax_q = fig.add_subplot(212, sharex=ax_p)
+    if not decisions and not snapshots:
+        _empty(ax_p, "no placement decisions or world snapshots logged")
+        _empty(ax_q, "")
     else:
-        times = [t for t, _ in decisions]
-        colors = [PIECE_COLORS.get(d.piece, (0.5, 0.5, 0.5, 1.0)) for _, d in decisions]
+        if snapshots:
+            times = [t for t, _ in snapshots] + [log.duration]
+            counts = [len(s.placed) for _, s in snapshots]
+            ax_p.step(times, counts + counts[-1:], where="post", color="#333", lw=1.2, label="pieces placed")
         for t, d in decisions:
-            alts = [q for _, q in d.candidates[1:]]
-            ax_q.scatter([t] * len(alts), alts, marker="_", color="#999", s=60)
-        ax_q.scatter(times, [d.q_value for _, d in decisions], c=colors, edgecolor="black", s=50, zorder=3)
-        for t, d in decisions:
-            ax_q.annotate(f"{d.piece} ({d.source})", (t, d.q_value), textcoords="offset points", xytext=(4, 6),
-                          fontsize=7)
-        ax_q.set_ylabel("Q-value")
-        ax_q.grid(alpha=0.3)
-        width = max(log.duration, 1.0) / max(60, 4 * len(decisions))
-        ax_m.bar(times, [d.mask_size for _, d in decisions], width=width, color=colors, edgecolor="black")
-        ax_m.set_ylabel("legal actions (mask size)")
-        ax_m.set_xlabel("time since start (s)")
-        ax_m.grid(alpha=0.3)
-    ax_q.set_title("Placement decisions")
+            ax_p.axvline(t, color=PIECE_COLORS.get(d.piece, (0.5, 0.5, 0.5, 1.0)), lw=2, alpha=0.8)
+            ax_p.annotate(f"{d.piece} ({d.source})", (t, 0), textcoords="offset points", xytext=(3, 3), fontsize=7)
+        ax_p.set_ylabel("pieces placed")
+        ax_p.grid(alpha=0.3)
+        q_known = [(t, d) for t, d in decisions if math.isfinite(d.q_value)]
+        masks = [(t, d.mask_size) for t, d in decisions if d.mask_size > 0]
+        if not q_known and not masks:
+            _empty(ax_q, "Q-values and mask sizes not recorded: the chooser did not report them")
+        else:
+            for t, d in q_known:
+                alts = [q for _, q in d.candidates[1:]]
+                ax_q.scatter([t] * len(alts), alts, marker="_", color="#999", s=60)
+            ax_q.scatter([t for t, _ in q_known], [d.q_value for _, d in q_known], edgecolor="black", s=50,
+                         c=[PIECE_COLORS.get(d.piece, (0.5, 0.5, 0.5, 1.0)) for _, d in q_known], zorder=3)
+            ax_q.set_ylabel("Q-value (chosen, alternatives)")
+            ax_q.grid(alpha=0.3)
+            if masks:
+                ax_m = ax_q.twinx()
+                ax_m.plot([t for t, _ in masks], [m for _, m in masks], "s--", color="#607d8b", ms=4, lw=0.8)
+                ax_m.set_ylabel("legal actions (mask size)", color="#607d8b")
+        ax_q.set_xlabel("time since start (s)")
+    ax_p.set_title("Placement decisions")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -209,6 +209,10 @@ class RunLog:
             return d.time, snapshot_from_msg(d.msg)
         return None
 
+    def world_snapshots(self) -> list[tuple[float, WorldSnapshot]]:
+        """Every world-model snapshot with its time, in time order."""
+        return [(d.time, snapshot_from_msg(d.msg)) for d in self.messages(tp.WORLD.name)]
+
     def failures(self) -> list[Failure]:
         """Every failure the run logged, in time order (unknown categories or kinds are skipped)."""
         out = []

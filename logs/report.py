@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import html
+import math
 import tempfile
 from pathlib import Path
 
@@ -27,6 +28,37 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
+def _mm(position: tuple[float, float, float]) -> str:
+    return "(" + ", ".join(f"{1000 * v:.0f}" for v in position) + ")"
+
+
+def _glance(log: RunLog) -> str:
+    """One table: pieces placed, placements chosen (by chooser), grasp plans and regrasps, failures, faults."""
+    last = log.world_at(log.duration)
+    snapshot = last[1] if last is not None else None
+    placed = [p.piece for p in snapshot.placed] if snapshot is not None else []
+    target = len(snapshot.target_cells) if snapshot is not None else 0
+    filled = sum(len(p.cells) for p in snapshot.placed) if snapshot is not None else 0
+    choosers: dict[str, int] = {}
+    for _, d in log.placements():
+        choosers[d.source] = choosers.get(d.source, 0) + 1
+    plans = log.grasp_plans()
+    regrasps = sum(1 for _, g in plans if g.kind == "regrasp")
+    failures = log.failures()
+    categories: dict[str, int] = {}
+    for f in failures:
+        categories[f.category.value] = categories.get(f.category.value, 0) + 1
+    rows = [["pieces placed", f"{len(placed)} ({', '.join(placed) or 'none'}); {filled} of {target} cells filled"],
+            ["placements chosen", f"{sum(choosers.values())}" + (" (" + ", ".join(
+                f"{k} {n}" for k, n in sorted(choosers.items())) + ")" if choosers else "")],
+            ["grasp plans", f"{len(plans)}, of which {regrasps} regrasps"],
+            ["failures", f"{len(failures)}" + (" (" + ", ".join(
+                f"{k} {n}" for k, n in sorted(categories.items())) + ")" if categories else "")],
+            ["injected faults", str(log.count("/soma/fault"))],
+            ["duration", f"{log.duration:.1f} s of run time"]]
+    return _table(["", ""], rows)
+
+
 def report_html(log: RunLog, timeline_limit: int = 200) -> str:
     """The HTML text of the report for an open run log."""
     outcome, detail = log.outcome
@@ -36,6 +68,7 @@ def report_html(log: RunLog, timeline_limit: int = 200) -> str:
              f"<h1>Run report: {html.escape(log.mission or log.path.name)}</h1>",
              f"<p>Outcome: <b class='{html.escape(outcome)}'>{html.escape(outcome)}</b>"
              + (f" ({html.escape(detail)})" if detail else "") + f"; duration {end:.1f} s.</p>",
+             "<h2>At a glance</h2>", _glance(log),
              "<h2>Summary</h2>", f"<pre>{html.escape(info_text(log))}</pre>",
              f"<h2>Tree at the end (t = {end:.1f} s)</h2>", f"<pre>{html.escape(tree_at_text(log, end))}</pre>"]
     failures = log.failures()
@@ -51,8 +84,16 @@ def report_html(log: RunLog, timeline_limit: int = 200) -> str:
     placements = log.placements()
     parts.append("<h2>Placements chosen</h2>")
     parts.append(_table(["time (s)", "piece", "orientation", "cell", "source", "Q", "mask size"],
-                        [[f"{t:.2f}", d.piece, str(d.orientation), str(d.cell), d.source, f"{d.q_value:.3f}",
-                          str(d.mask_size)] for t, d in placements]) if placements else "<p>none</p>")
+                        [[f"{t:.2f}", d.piece, str(d.orientation), str(d.cell), d.source,
+                          f"{d.q_value:.3f}" if math.isfinite(d.q_value) else "not recorded",
+                          str(d.mask_size) if d.mask_size > 0 else "not recorded"] for t, d in placements])
+                 if placements else "<p>none</p>")
+    plans = log.grasp_plans()
+    parts.append("<h2>Grasp and regrasp plans</h2>")
+    parts.append(_table(["time (s)", "piece", "kind", "feasible", "width (mm)", "pick (mm)", "place (mm)", "why"],
+                        [[f"{t:.2f}", g.piece, g.kind, "yes" if g.feasible else "no", f"{1000 * g.grasp_width:.1f}",
+                          _mm(g.pick_pose.position), _mm(g.place_pose.position), g.reason] for t, g in plans])
+                 if plans else "<p>none</p>")
     parts.append(f"<h2>World model at the end</h2><pre>{html.escape(world_at_text(log, end))}</pre>")
     with tempfile.TemporaryDirectory() as tmp:
         for png in write_plots(log, tmp):

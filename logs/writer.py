@@ -43,6 +43,8 @@ from world_model.failures import Failure, FaultEvent
 # Messages this large (camera frames, maps) get a chunk of their own, so a query for small channels (status,
 # world, failures) never decompresses an image: readers skip chunks by their message index.
 BIG_MESSAGE_BYTES = 32 * 1024
+# Queued messages beyond this many are written at once, whatever the flush period (bounds the queue's memory).
+MAX_PENDING = 5000
 
 # rcl_interfaces/Log levels by name; Python's logging levels use the same numbers.
 LEVELS: dict[str, int] = {"DEBUG": 10, "INFO": 20, "WARN": 30, "WARNING": 30, "ERROR": 40, "FATAL": 50,
@@ -140,7 +142,8 @@ class RunLogger:
         self._outcome: str | None = None
         self._outcome_detail = ""
         self._finished = False
-        self._dirty = False
+        self._captured: list[tuple[logging.Logger, logging.Handler, int]] = []
+        self._pending: list[tuple[int, int, Callable[[Any], bytes] | None, Any]] = []
         self._last_flush_wall = time.monotonic()
         self._mcap.add_metadata(RUN_METADATA, {
             "mission": mission,
@@ -214,7 +217,7 @@ class RunLogger:
                     self.layout.assembly_origin), ns)
             if snapshot.pieces and (last is None or last.pieces != snapshot.pieces):
                 pieces = snapshot.pieces
-                self._add(tp.TF, time_s, encode_tf_message(
+                self._queue(tp.TF, time_s, _encode_tf, (
                     ns, [self.config.base_frame] * len(pieces), [f"piece_{p.piece}" for p in pieces],
                     [(*p.pose.position, *p.pose.orientation) for p in pieces]), ns)
             return True
@@ -233,42 +236,49 @@ class RunLogger:
         """A fault the fault plan injected (fault-injection observer)."""
         ns = self._ns(event.time)
         self._write(tp.FAULT, event.time, rm.fault(ns, event.fault, event.target, event.params, event.detail), ns)
+        # Also a console line, so a log viewer's console panel (Foxglove, rqt_console) shows it in context.
+        self._write(tp.ROSOUT, event.time, rm.rosout(ns, LEVELS["WARN"], "soma.faults",
+                                                     f"fault injected: {event.fault} on {event.target}"
+                                                     + (f" ({event.detail})" if event.detail else "")), ns)
 
     def on_failure(self, failure: Failure) -> None:
         """A classified failure (recover node / runner)."""
         ns = self._ns(failure.time)
         self._write(tp.FAILURE, failure.time, rm.failure(ns, failure.category.value, failure.kind,
                                                          failure.source, failure.message, failure.piece), ns)
+        self._write(tp.ROSOUT, failure.time, rm.rosout(ns, LEVELS["WARN"], "soma.failures",
+                                                       f"{failure.category.value}/{failure.kind} at {failure.source}: "
+                                                       f"{failure.message}"), ns)
 
     # ---- drivers ------------------------------------------------------------------------------------
 
     def log_joint_state(self, time_s: float, names: Sequence[str], positions: Sequence[float],
                         velocities: Sequence[float] | None = None, efforts: Sequence[float] | None = None) -> bool:
         """Arm joint state (rad, rad/s, N m), throttled to `joint_states_hz`. Returns whether it was written."""
-        if not self._due("joints", time_s, self.config.joint_states_hz):
-            return False
-        ns = self._ns(time_s)
-        data = encode_joint_state(ns, names, _floats(positions), _floats(velocities), _floats(efforts))
-        self._add(tp.JOINT_STATES, time_s, data, ns)
-        return True
+        with self._lock:
+            if not self._due("joints", time_s, self.config.joint_states_hz):
+                return False
+            ns = self._ns(time_s)
+            self._queue(tp.JOINT_STATES, time_s, _encode_joint_state,
+                        (ns, tuple(names), _floats(positions), _floats(velocities), _floats(efforts)), ns)
+            return True
 
     def log_transforms(self, time_s: float, transforms: FrameSet | Sequence[Transform] | Callable[[], Any],
                        static: bool = False) -> bool:
         """Frames on /tf (throttled to `tf_hz`) or, with static=True, on the latched /tf_static (always).
-        `transforms` is a FrameSet, Transform records, or a callable giving either, called only when the
-        message is due (so a caller's forward kinematics runs only for frames that are written)."""
-        if not static and not self._due("tf", time_s, self.config.tf_hz):
-            return False
-        frames = transforms() if callable(transforms) else transforms
-        ns = self._ns(time_s)
-        if isinstance(frames, FrameSet):
-            values = frames.values.tolist() if isinstance(frames.values, np.ndarray) else frames.values
-            data = encode_tf_message(ns, frames.parents, frames.children, values)
-        else:
-            data = encode_tf_message(ns, [f.parent for f in frames], [f.child for f in frames],
-                                     [(*f.translation, *f.rotation) for f in frames])
-        self._add(tp.TF_STATIC if static else tp.TF, time_s, data, ns)
-        return True
+        `transforms` is a FrameSet, Transform records, or a callable giving either: that is called only if the
+        message is due, at the next flush (so a caller's kinematics runs only for frames that are written, in
+        the batch); it must compute from values it captured, not from state that changes meanwhile."""
+        with self._lock:
+            if not static and not self._due("tf", time_s, self.config.tf_hz):
+                return False
+            ns = self._ns(time_s)
+            topic = tp.TF_STATIC if static else tp.TF
+            if callable(transforms):
+                self._queue(topic, time_s, _encode_frames_later, (ns, transforms), ns)
+            else:
+                self._queue(topic, time_s, _encode_tf, _tf_args(ns, transforms), ns)
+            return True
 
     def log_robot_description(self, urdf: str, time_s: float | None = None) -> None:
         """The robot's URDF on the latched /robot_description."""
@@ -285,14 +295,14 @@ class RunLogger:
         ns = self._ns(time_s)
         if rgb is not None:
             if self.config.image_format == "raw":
-                self._write(tp.COLOR_RAW, time_s, rm.raw_image(ns, frame_id, np.asarray(rgb)), ns)
+                self._write(tp.COLOR_RAW, time_s, rm.raw_image(ns, frame_id, np.asarray(rgb)), ns, big=True)
             else:
                 self._write(tp.COLOR_COMPRESSED, time_s, rm.compressed_image(
-                    ns, frame_id, np.asarray(rgb), self.config.image_format, self.config.jpeg_quality), ns)
+                    ns, frame_id, np.asarray(rgb), self.config.image_format, self.config.jpeg_quality), ns, big=True)
         if depth is not None and self._due("depth", time_s, self.config.depth_hz):
             d = np.asarray(depth)
             d = d if d.dtype == np.uint16 else rm.depth_to_mm(d)
-            self._write(tp.DEPTH_RAW, time_s, rm.raw_image(ns, frame_id, d), ns)
+            self._write(tp.DEPTH_RAW, time_s, rm.raw_image(ns, frame_id, d), ns, big=True)
         if intrinsics is not None:
             i = intrinsics
             self._write(tp.CAMERA_INFO, time_s,
@@ -304,7 +314,7 @@ class RunLogger:
         if not self._due("map", time_s, self.config.map_hz):
             return False
         ns = self._ns(time_s)
-        self._write(tp.MAP, time_s, rm.point_cloud(ns, frame_id or self.config.base_frame, points), ns)
+        self._write(tp.MAP, time_s, rm.point_cloud(ns, frame_id or self.config.base_frame, points), ns, big=True)
         return True
 
     def log_console(self, level: int | str, text: str, name: str = "soma", time_s: float | None = None,
@@ -318,6 +328,16 @@ class RunLogger:
     def logging_handler(self, level: int = logging.INFO) -> logging.Handler:
         """A `logging.Handler` that forwards Python log records to /rosout (attach it to the 'soma' logger)."""
         return _RosoutHandler(self, level)
+
+    def capture_logging(self, name: str = "soma", level: int = logging.INFO) -> None:
+        """Forward the Python logger `name` and its children to /rosout until the file is finished (then the
+        handler is removed and the logger's level restored)."""
+        target = logging.getLogger(name)
+        handler = self.logging_handler(level)
+        self._captured.append((target, handler, target.level))
+        target.addHandler(handler)
+        if target.getEffectiveLevel() > level:
+            target.setLevel(level)
 
     # ---- outcome and closing -----------------------------------------------------------------------
 
@@ -348,11 +368,15 @@ class RunLogger:
             duration = end_time - self._clock_start
             ns = self._ns(end_time)
             self._write(tp.RUN, end_time, rm.run_info(ns, self.mission, final, self._outcome_detail, duration), ns)
+            self._flush_locked(time.monotonic())
             self._mcap.add_metadata(OUTCOME_METADATA, {"outcome": final, "detail": self._outcome_detail,
                                                        "duration": repr(duration), "end_ns": str(ns)})
             self._mcap.finish()
             self._stream.close()
             self._finished = True
+            for target, handler, level in self._captured:
+                target.removeHandler(handler)
+                target.setLevel(level)
         if self._timer is not threading.current_thread():
             self._timer.join(timeout=2.0)
 
@@ -408,34 +432,66 @@ class RunLogger:
             encode = self._encoders[schema_name] = serialize_dynamic(schema_name, schema_text(topic.type))[schema_name]
         return encode
 
-    def _write(self, topic: tp.Topic, time_s: float, msg: dict[str, Any], ns: int | None = None) -> None:
-        """Encode a message body (a dict in the .msg layout) with the library's encoder and add it."""
+    def _write(self, topic: tp.Topic, time_s: float, msg: dict[str, Any], ns: int | None = None,
+               big: bool = False) -> None:
+        """Write a message body (a dict in the .msg layout) with the library's encoder: queued, or for `big` ones
+        (images, maps) encoded at once so they get a chunk of their own."""
         with self._lock:
-            self._add(topic, time_s, self._encoder(topic)(msg), ns)
+            encode = self._encoder(topic)
+            if big:
+                self._add(topic, time_s, encode(msg), ns)
+            else:
+                self._queue(topic, time_s, encode, msg, ns)
 
     def _add(self, topic: tp.Topic, time_s: float, data: bytes, ns: int | None = None) -> None:
-        """Add one encoded message; big ones get a chunk of their own, and chunks close every flush_period."""
+        """Write one encoded message; one of BIG_MESSAGE_BYTES or more closes the chunk before and after it."""
         with self._lock:
-            if self._finished:
-                raise RuntimeError(f"run log {self.path} is already finished; cannot write {topic.name}")
+            if len(data) < BIG_MESSAGE_BYTES:
+                self._queue(topic, time_s, None, data, ns)
+                return
+            self._check_open(topic)
             channel_id = self._channel(topic)
             log_ns = self._ns(time_s) if ns is None else ns
-            big = len(data) >= BIG_MESSAGE_BYTES
-            if big and self._dirty:
-                self._flush_locked(time.monotonic())
+            self._flush_locked(time.monotonic())
             self._mcap.add_message(channel_id, log_time=log_ns, data=data, publish_time=log_ns)
+            self._last_time = max(self._last_time, time_s)
+            self._flush_locked(time.monotonic(), force=True)
+
+    def _queue(self, topic: tp.Topic, time_s: float, encode: Callable[[Any], bytes] | None, payload: Any,
+               ns: int | None = None) -> None:
+        """Queue a message until the next flush, as `encode(payload)` (or `payload` itself when encode is None).
+
+        Batching is the point: a run interleaves the logger's few calls per tick with physics and planning, so
+        encoding and mcap's bookkeeping ran with cold caches every tick (measured ~4x their cost in a tight
+        loop); at a flush they run back to back. Crash safety is unchanged: mcap keeps an open chunk in memory
+        too, so a kill loses the same last flush period either way. The payload must not change afterwards."""
+        with self._lock:
+            if self._finished:
+                self._check_open(topic)
+            channel_id = self._channels.get(topic.name)
+            if channel_id is None:
+                channel_id = self._channel(topic)
+            self._pending.append((channel_id, self._ns(time_s) if ns is None else ns, encode, payload))
             if time_s > self._last_time:
                 self._last_time = time_s
-            self._dirty = True
             now = time.monotonic()
             # Wall clock, not log time: a kill loses the last flush_period of wall time however fast the sim
             # clock runs (flushing every 0.5 s of a 7x sim clock closed 7x more, smaller chunks for nothing).
-            if big or now - self._last_flush_wall >= self.config.flush_period:
+            if now - self._last_flush_wall >= self.config.flush_period or len(self._pending) >= MAX_PENDING:
                 self._flush_locked(now)
 
-    def _flush_locked(self, now: float) -> None:
-        self._mcap.flush()
-        self._dirty = False
+    def _check_open(self, topic: tp.Topic) -> None:
+        if self._finished:
+            raise RuntimeError(f"run log {self.path} is already finished; cannot write {topic.name}")
+
+    def _flush_locked(self, now: float, force: bool = False) -> None:
+        """Encode and add the queued messages, then close the chunk and flush the file."""
+        pending, self._pending = self._pending, []
+        add = self._mcap.add_message
+        for channel_id, ns, encode, payload in pending:
+            add(channel_id, ns, payload if encode is None else encode(payload), ns)  # log_time, data, publish_time
+        if pending or force:
+            self._mcap.flush()
         self._last_flush_wall = now
 
     def _flush_loop(self) -> None:
@@ -443,8 +499,30 @@ class RunLogger:
         while not self._stop_timer.wait(period):
             with self._lock:
                 now = time.monotonic()
-                if not self._finished and self._dirty and now - self._last_flush_wall >= self.config.flush_period:
+                if not self._finished and self._pending and now - self._last_flush_wall >= self.config.flush_period:
                     self._flush_locked(now)
+
+
+def _encode_joint_state(args: tuple) -> bytes:
+    return encode_joint_state(*args)
+
+
+def _encode_tf(args: tuple) -> bytes:
+    return encode_tf_message(*args)
+
+
+def _tf_args(ns: int, frames: FrameSet | Sequence[Transform]) -> tuple:
+    """encode_tf_message's arguments for a FrameSet or Transform records."""
+    if isinstance(frames, FrameSet):
+        values = frames.values.tolist() if isinstance(frames.values, np.ndarray) else frames.values
+        return ns, frames.parents, frames.children, values
+    return (ns, [f.parent for f in frames], [f.child for f in frames],
+            [(*f.translation, *f.rotation) for f in frames])
+
+
+def _encode_frames_later(args: tuple) -> bytes:
+    ns, make = args
+    return encode_tf_message(*_tf_args(ns, make()))
 
 
 def _floats(values: Sequence[float] | np.ndarray | None) -> list[float]:
@@ -453,7 +531,7 @@ def _floats(values: Sequence[float] | np.ndarray | None) -> list[float]:
         return []
     if isinstance(values, np.ndarray):
         return values.astype(float, copy=False).ravel().tolist()
-    return [float(v) for v in values]
+    return list(values)  # a copy, as it is encoded later; struct checks the numbers then
 
 
 def _rcl_level(level: int) -> int:

@@ -27,9 +27,10 @@ class RunLogFeed:
     _logged_faults: int = 0
     _logged_choices: int = 0
     _logged_grasp: Any = None
-    _world_signature: tuple = ()
+    _world_signature: tuple | None = None
     _tracks: dict = field(default_factory=dict)
     _observing: bool = False
+    _logged_map: Any = None
     _world: WorldModel | None = None
     _joint_names: tuple[str, ...] = ()
 
@@ -41,6 +42,7 @@ class RunLogFeed:
         logger = self.logger
         logger.log_tree(tree)
         logger.log_robot_description(URDF_PATH.read_text(encoding="utf-8"))
+        logger.capture_logging("soma")  # anything the run logs through Python's logging goes to /rosout
         mounting = camera.mounting() if camera is not None else np.eye(4)
         optical = pose_record(mounting)
         self.robot_frames = RobotFrames(kinematics)
@@ -60,9 +62,10 @@ class RunLogFeed:
         ticks, what changed in the world model since the last tick."""
         logger, robot = self.logger, world.robot
         self._world, self._joint_names = world, joint_names
-        if logger.log_joint_state(robot.time, joint_names, robot.joints):
-            frames, q, width = self.robot_frames, robot.joints, robot.gripper_width
-            # A callable: the frames are computed only when the logger's /tf throttle lets the message through.
+        q = robot.joints.tolist()  # a copy: the frames are computed later, at the logger's next flush
+        if logger.log_joint_state(robot.time, joint_names, q):
+            frames, width = self.robot_frames, float(robot.gripper_width)
+            # A callable: the frames are computed only if the logger's /tf throttle lets the message through.
             logger.log_transforms(robot.time, lambda: frames.frame_set(q, width))
         if not self._observing:
             self._changes(world, joint_names, robot.time)
@@ -76,27 +79,35 @@ class RunLogFeed:
         """Failures, faults, placements, grasp plans and world snapshots new since the last call."""
         logger = self.logger
         history = world.failures.history
-        for failure in history[self._logged_failures:]:
-            logger.on_failure(failure)
-        self._logged_failures = len(history)
-        if not self.injector_reports:  # with a fault plan the injector reports to the logger itself
-            faults = world.failures.faults
+        if len(history) > self._logged_failures:
+            for failure in history[self._logged_failures:]:
+                logger.on_failure(failure)
+            self._logged_failures = len(history)
+        faults = world.failures.faults
+        if not self.injector_reports and len(faults) > self._logged_faults:  # else the injector reports them
             for fault in faults[self._logged_faults:]:
                 logger.on_fault(fault)
             self._logged_faults = len(faults)
         choices = world.plan.choices
-        for choice in choices[self._logged_choices:]:
-            logger.log_placement(now, decision_record(choice))
-        self._logged_choices = len(choices)
+        if len(choices) > self._logged_choices:
+            for choice in choices[self._logged_choices:]:
+                logger.log_placement(now, decision_record(choice))
+            self._logged_choices = len(choices)
         grasp = world.plan.grasp
         if grasp is not None and grasp is not self._logged_grasp:
             logger.log_grasp_plan(now, grasp_record(grasp, joint_names))
         self._logged_grasp = grasp
+        points = world.map.points
+        # The map is replaced when perception registers a view; the logger throttles it to map_hz.
+        if points is not self._logged_map and len(points) and logger.log_map(now, points):
+            self._logged_map = points
         placed, estimates = world.assembly.placed, world.pieces.estimates
         # Estimates are replaced, never edited, on each detection: identity + location tells a change cheaply.
         # The signature holds the objects themselves, so a new estimate cannot reuse a freed one's id.
-        signature = (*placed, *(x for e in estimates.values() for x in (e, e.location)))
-        if not _same_objects(signature, self._world_signature):
+        current = tuple(estimates.values())
+        signature = (tuple(placed), current, tuple([e.location for e in current]))
+        last = self._world_signature
+        if last is None or not all(_same_objects(a, b) for a, b in zip(signature, last, strict=True)):
             self._world_signature = signature
             logger.log_world(now, world_snapshot(world, self._tracks))
 
