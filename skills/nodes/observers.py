@@ -17,11 +17,13 @@ class CameraObserver:
     """Runs skills.perception.detection on the views; cube centres come from the fitted piece models."""
 
     def __init__(self, layout: CellLayout = DEFAULT_LAYOUT, seed: int = 0) -> None:
+        from skills.perception.detection import DetectionSettings
         from skills.perception.piece_models import all_piece_models
 
         self.layout = layout
         self.models = all_piece_models(layout.cube_size)
         self.seed = seed
+        self.settings = DetectionSettings(cube_size=layout.cube_size, excluded_areas=(assembly_area(layout),))
 
     def observe(self, views: list[View], letters: tuple[str, ...]) -> list[PieceObservation]:
         """Detections of the given letters in the views."""
@@ -29,7 +31,8 @@ class CameraObserver:
         from skills.perception.views import DepthView
 
         depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
-        found = detect_pieces(depth_views, letters=letters, seed=self.seed, stand=self.layout.regrasp_stand)
+        found = detect_pieces(depth_views, self.settings, letters=letters, seed=self.seed,
+                              stand=self.layout.regrasp_stand)
         out = []
         for det in found.detections:
             model = self.models[det.letter]
@@ -63,6 +66,16 @@ class CameraObserver:
         return PieceObservation(letter, centres.T, check.fit.covariance, self.layout.cube_size)
 
 
+def assembly_area(layout: CellLayout, margin: float = 0.01) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The assembly's footprint on the table with its fixture (low xy, high xy), widened by `margin`."""
+    from skills.nodes.geometry import PLACE_GAP
+
+    ox, oy, _ = layout.assembly_origin
+    side = 3 * (layout.cube_size + PLACE_GAP) + PLACE_GAP
+    low = (ox - layout.fixture_thickness - margin, oy - layout.fixture_thickness - margin)
+    return low, (ox + side + margin, oy + side + margin)
+
+
 def planned_pose(model_centres: np.ndarray, target_centres: np.ndarray) -> np.ndarray | None:
     """The model -> base pose whose cube centres fall on `target_centres` (any order; a proper rotation of the
     24 that maps the cube lattice onto itself), or None when no rotation fits within a quarter cube."""
@@ -94,4 +107,4 @@ def _intrinsics(view: View):
     return intrinsics
 
 
-__all__ = ["CameraObserver", "planned_pose"]
+__all__ = ["CameraObserver", "assembly_area", "planned_pose"]

@@ -54,6 +54,9 @@ class DetectionSettings:
     max_height: float = 0.12
     xy_min: tuple[float, float] = (-1.0, -1.0)
     xy_max: tuple[float, float] = (1.0, 1.0)
+    # (low xy, high xy) boxes whose points are left out, e.g. the assembly: a search view that sees the pieces
+    # already placed must not take them for pieces still to place.
+    excluded_areas: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
     min_segment_points: int = 60
     max_fit_points: int = 300
     hypotheses_to_fit: int = 6
@@ -160,6 +163,8 @@ def detect_pieces(
         models = {k: v for k, v in models.items() if k in set(letters)}
     points, colors, _ = fuse_views(views, settings.stride)
     in_area = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
+    for low, high in settings.excluded_areas:
+        in_area &= ~np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)
     points = points[in_area]
     colors = None if colors is None else colors[in_area]
     plane = fit_table_plane(points)
