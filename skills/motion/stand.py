@@ -79,15 +79,35 @@ def stand_set_down(centres_in_tcp: np.ndarray, tool_rotation: np.ndarray, openin
     local = world_boxes(gripper_boxes(opening), rotation, np.zeros(3))
     if float(local[:, 0, 2].min()) + z_tcp < -stand.height + TABLE_CLEARANCE:
         return None
-    steps = np.arange(-SEARCH_RADIUS, SEARCH_RADIUS + 1e-9, SEARCH_STEP)
-    offsets = np.array([(x, y) for x in steps for y in steps])
-    offsets = offsets[np.argsort(np.linalg.norm(offsets, axis=1), kind="stable")]
-    for d in offsets:
-        tcp_xy = d - com  # the centre of mass lands at d
-        shift = np.array([tcp_xy[0], tcp_xy[1], z_tcp])
-        if boxes_overlap(local + shift[None, None, :], stand_box):
+    offsets = _OFFSETS  # where the centre of mass lands, nearest the stand's centre first
+    tcp_xy = offsets - com
+    # Gripper boxes against the stand for every offset at once (open intervals: touching is clear).
+    lo = local[None, :, 0, :2] + tcp_xy[:, None, :]
+    hi = local[None, :, 1, :2] + tcp_xy[:, None, :]
+    below_top = local[:, 0, 2] + z_tcp < stand_box[0, 1, 2]
+    hits = (np.all(lo < stand_box[0, 1, :2], axis=2) & np.all(hi > stand_box[0, 0, :2], axis=2)) & below_top[None]
+    clear = ~np.any(hits, axis=1)
+    # A necessary condition for support, for every offset at once: the centre of mass inside the bounding box
+    # of the supported squares, shrunk by the margin.
+    blo = np.maximum(bottom[None] + tcp_xy[:, None] - cube / 2, -half_top)
+    bhi = np.minimum(bottom[None] + tcp_xy[:, None] + cube / 2, half_top)
+    real = np.all(bhi - blo > 1e-6, axis=2)
+    box_lo = np.where(real[..., None], blo, np.inf).min(axis=1)
+    box_hi = np.where(real[..., None], bhi, -np.inf).max(axis=1)
+    maybe = np.all(offsets >= box_lo + SUPPORT_MARGIN, axis=1) & np.all(offsets <= box_hi - SUPPORT_MARGIN, axis=1)
+    for index in np.nonzero(clear & maybe)[0]:
+        d = offsets[index]
+        if not _supported(bottom + tcp_xy[index], d, half_top, cube):
             continue
-        if not _supported(bottom + tcp_xy, d, half_top, cube):
-            continue
+        shift = np.array([tcp_xy[index][0], tcp_xy[index][1], z_tcp])
         return StandSetDown(shift, rel + shift)
     return None
+
+
+def _search_offsets() -> np.ndarray:
+    steps = np.arange(-SEARCH_RADIUS, SEARCH_RADIUS + 1e-9, SEARCH_STEP)
+    offsets = np.array([(x, y) for x in steps for y in steps])
+    return offsets[np.argsort(np.linalg.norm(offsets, axis=1), kind="stable")]
+
+
+_OFFSETS = _search_offsets()

@@ -35,8 +35,8 @@ FIXTURE_LIFT = 0.0095
 
 @dataclass(frozen=True, slots=True)
 class RestingGrid:
-    """A resting piece on its integer grid: yaw of the grid (rad), the grid origin (centre of cube 0, m) and
-    the integer cells of every cube (z = 0 on the table)."""
+    """A resting piece on its integer grid: yaw of the grid (rad), the grid origin (where cell (0, 0, 0)'s
+    centre is, m) and the integer cells of every cube, in the order of the cube centres (each axis from 0)."""
 
     yaw: float
     origin: np.ndarray
@@ -67,9 +67,11 @@ def resting_grid(cube_centres: np.ndarray, cube_size: float, table_z: float) -> 
     unrot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     # The lowest cube's measured centre anchors the grid (the table may sit a little off its nominal height).
     base = centres[int(np.argmin(centres[:, 2]))].copy()
-    local = (centres - base) @ unrot.T / cube_size
-    cells = tuple(tuple(int(v) for v in np.round(row)) for row in local)
-    origin = base
+    local = np.round((centres - base) @ unrot.T / cube_size).astype(int)
+    # Cells start at 0 on every axis (the origin moves with them), so equal rests share cached geometry.
+    low = local.min(axis=0)
+    cells = tuple(tuple(int(v) for v in row) for row in local - low)
+    origin = base + cube_size * (unrot.T @ low)
     return RestingGrid(yaw, origin, cells, cube_size)
 
 

@@ -85,19 +85,25 @@ def candidate_solutions(figure_cells: Iterable[Cell], placed: Iterable[Step],
     placed_set = {(k, tuple(sorted(c))) for k, c in placed}
     shapes = {k: reachable_shapes(g, layout) for k, g in grids.items()}
     out = []
-    for sol in figure_solutions(figure):
+    for sol in _solutions_with_shapes(figure):
         rest = []
         ok = True
-        for letter, cells in sol:
+        for letter, cells, shape in sol:
             if (letter, cells) in placed_set:
                 continue
-            if letter not in shapes or normalize(cells) not in shapes[letter]:
+            if letter not in shapes or shape not in shapes[letter]:
                 ok = False
                 break
             rest.append((letter, cells))
         if ok and len(rest) + len(placed_set) == len(sol):
             out.append(rest)
     return out
+
+
+@cache
+def _solutions_with_shapes(figure: tuple[Cell, ...]) -> tuple[tuple[tuple[str, tuple[Cell, ...], tuple[Cell, ...]], ...], ...]:
+    """The figure's solutions with each placement's normalised shape (computed once per figure)."""
+    return tuple(tuple((letter, cells, normalize(cells)) for letter, cells in sol) for sol in figure_solutions(figure))
 
 
 def plan_sequence(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
