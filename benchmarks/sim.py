@@ -366,6 +366,51 @@ def physics_speed(seconds: float = 4.0) -> tuple[float, float]:
     return seconds / (time.perf_counter() - wall), seconds / (time.process_time() - cpu)
 
 
+@dataclass(frozen=True)
+class StepProfile:
+    """Where one physics step's time goes in the physics_speed scenario (wall us per step)."""
+
+    mj_step: float  # inside mujoco.mj_step
+    python: float  # the drivers' controllers and the runner-style tick loop
+    contacts: float  # median number of contacts
+    constraint_rows: float  # median number of constraint rows (nefc)
+
+
+def step_profile(seconds: float = 4.0) -> StepProfile:
+    """Run the physics_speed scenario with mujoco.mj_step timed, to split the step into MuJoCo and Python."""
+    import mujoco
+
+    raw = mujoco.mj_step
+    spent = [0.0, 0]
+
+    def timed(m, d, nstep=1):
+        start = time.perf_counter()
+        raw(m, d, nstep)
+        spent[0] += time.perf_counter() - start
+        spent[1] += nstep
+
+    sim = make_sim(0)
+    q0 = sim.arm.joint_positions()
+    q1 = q0 + np.array([0.8, 0.3, -0.3, 0.5, 0.4, 1.0])
+    contacts, rows = [], []
+    mujoco.mj_step = timed
+    try:
+        wall = time.perf_counter()
+        while sim.clock.now() < seconds:
+            if sim.arm.status() != MotionStatus.MOVING:
+                q = sim.arm.joint_positions()
+                sim.arm.move_joint(joint_move(q, q1 if np.allclose(q, q0, atol=0.05) else q0))
+            sim.step(TICK)
+            contacts.append(sim.world.data.ncon)
+            rows.append(sim.world.data.nefc)
+        wall = time.perf_counter() - wall
+    finally:
+        mujoco.mj_step = raw
+    steps = spent[1]
+    return StepProfile(spent[0] / steps * 1e6, (wall - spent[0]) / steps * 1e6,
+                       float(np.median(contacts)), float(np.median(rows)))
+
+
 def frame_ms(frames: int = 30) -> tuple[float, float]:
     """Median wall and CPU milliseconds per RGB-D capture (colour + depth + noise)."""
     sim = make_sim(0)
@@ -392,6 +437,7 @@ def main(argv: list[str] | None = None) -> int:
     speeds = [physics_speed() for _ in range(3)]
     speed_wall = statistics.median(w for w, _ in speeds)
     speed = statistics.median(c for _, c in speeds)
+    profiles = [step_profile() for _ in range(3)]
     frame, frame_cpu = frame_ms()
     success = 0
     pieces_ok = 0
@@ -410,6 +456,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'machine load (1 min average) / CPU cores':45s} {load:5.1f} / {os.cpu_count()}")
     print(f"{'physics speed, sim s per CPU s (median of 3)':45s} {speed:8.1f}")
     print(f"{'physics speed, sim s per wall s (median of 3)':45s} {speed_wall:8.1f}")
+    print(f"{'  per 2 ms step: in mj_step, wall us (median)':45s} {statistics.median(p.mj_step for p in profiles):8.1f}")
+    print(f"{'  per 2 ms step: controllers + tick loop, us':45s} {statistics.median(p.python for p in profiles):8.1f}")
+    print(f"{'  contacts / constraint rows (median)':45s} {profiles[0].contacts:5.0f} / {profiles[0].constraint_rows:.0f}")
     print(f"{'RGB-D frame, wall ms (median of 30)':45s} {frame:8.1f}")
     print(f"{'RGB-D frame, CPU ms (median of 30)':45s} {frame_cpu:8.1f}")
     print(f"{'pick-place episodes, all 7 pieces placed':45s} {success:5d}/{args.runs}")

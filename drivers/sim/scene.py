@@ -5,9 +5,11 @@ Physics settings (chosen for >= 20x real time with every piece present): 2 ms st
 at 4.2 ms; at 3-4 ms grasps became unreliable), implicit-fast integration (stiff servos stay stable), elliptic
 friction cones with impratio 10, the Newton solver with 30 iterations at tolerance 1e-6 and 50 line-search
 iterations (10 made grasps unstable). MuJoCo 4's body sleeping was 3x faster but let the fingers pass through
-a sleeping piece, so it stays off. Contacts: pieces collide with the table, the fixture, each other, the finger
-pads (explicit pairs) and the wrist; the finger pads also touch the table; the arm never collides with the
-table or itself.
+a sleeping piece, so it stays off. Each piece is built from the fewest boxes that are straight runs of its
+cubes (15 boxes for the 27 cubes; same solid, mass and inertia): 44 resting contacts instead of 69 with every
+piece lying in the staging area, and about a quarter less time per step. Contacts: pieces collide with the
+table, the fixture, each other, the finger pads (explicit pairs) and the wrist; the finger pads also touch the
+table; the arm never collides with the table or itself.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from scipy.spatial.transform import Rotation
 from drivers.sim.calibration_board import calibration_board_mjcf
 from drivers.sim.layouts import PiecePose
 from drivers.sim.m0609_model import arm_actuators_mjcf, arm_mjcf
+from drivers.sim.piece_boxes import fewest_runs
 from drivers.sim.randomization import DomainParams
 from world_model.cell_layout import CellLayout
 from world_model.puzzle.pieces import PIECES
@@ -44,6 +47,8 @@ _FINGER = 'contype="8" conaffinity="1"'
 # 10 ms: the tangential compliance of a soft contact let a held piece creep ~3 mm per transfer, 0.7 mm now.
 PAD_SOLREF = (0.004, 1.0)
 _ROBOT = (4, 0)
+# Each piece is built from the fewest boxes that are straight runs of its cubes (see piece_boxes).
+PIECE_RUNS = {piece.letter: fewest_runs(piece.cells) for piece in PIECES}
 
 
 def _f(values) -> str:
@@ -151,11 +156,11 @@ def _pieces_mjcf(params: DomainParams, poses: dict[str, PiecePose]) -> str:
         pose = poses[piece.letter]
         rgba = f"{_f(p.colour)} 1"
         geoms = "".join(
-            f'<geom name="piece_{piece.letter}_{k}" type="box" pos="{_f(np.multiply(cell, p.cube_size))}" '
-            f'size="{p.cube_size / 2} {p.cube_size / 2} {p.cube_size / 2}" density="{p.density}" '
+            f'<geom name="piece_{piece.letter}_{k}" type="box" pos="{_f(run.centre() * p.cube_size)}" '
+            f'size="{_f(run.half_extents() * p.cube_size)}" density="{p.density}" '
             f'friction="{p.friction} 0.005 0.0001" solref="{p.timeconst} {p.dampratio}" priority="1" '
             f'rgba="{rgba}" {_PIECE}/>'
-            for k, cell in enumerate(piece.cells)
+            for k, run in enumerate(PIECE_RUNS[piece.letter])
         )
         parts.append(
             f'<body name="piece_{piece.letter}" pos="{_f(pose.position)}" quat="{_f(pose.quat)}">'
@@ -168,7 +173,7 @@ def _pad_pairs_mjcf(params: DomainParams) -> str:
     pairs = []
     for piece in PIECES:
         f = params.pieces[piece.letter].friction
-        for k in range(len(piece.cells)):
+        for k in range(len(PIECE_RUNS[piece.letter])):
             for pad in FINGER_GEOMS:
                 pairs.append(f'<pair geom1="{pad}" geom2="piece_{piece.letter}_{k}" condim="3" '
                              f'friction="{f} {f} 0.005 0.0001 0.0001" solref="{_f(PAD_SOLREF)}"/>')

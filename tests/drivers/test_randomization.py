@@ -60,7 +60,7 @@ def test_the_scene_is_built_with_the_drawn_parameters():
     d = sim.domain
     for letter, piece in d.pieces.items():
         geom = m.geom(f"piece_{letter}_0")
-        assert np.isclose(geom.size[0], piece.cube_size / 2)
+        assert np.isclose(geom.size.min(), piece.cube_size / 2)  # a box is a run of whole cubes
         assert np.isclose(geom.friction[0], piece.friction)
         n = {"V": 3}.get(letter, 4)
         assert np.isclose(m.body(f"piece_{letter}").mass[0], n * piece.cube_size**3 * piece.density, rtol=1e-6)
