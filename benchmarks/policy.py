@@ -1,7 +1,9 @@
 """Benchmark: our masked DQN vs sb3-contrib MaskablePPO at equal wall time, plus the random legal policy,
 the exact random-order optimum, and the decision latency (forward + mask, batch 1).
 
-Usage: .venv/bin/python benchmarks/policy.py --order random --minutes 10 --episodes 1000
+Usage: .venv/bin/python benchmarks/policy.py --order random --minutes 10 --episodes 1000 [--side-by-side]
+With --side-by-side the two agents train at the same time (our DQN in a second process, one thread each),
+so the whole run takes --minutes of wall time instead of twice that; both get the same wall time.
 Prints a table; the last line is
 `dqn <x>% vs maskable-ppo <y>% (ratio <r>) at <m> min, order=<order>, level 3`.
 """
@@ -20,15 +22,22 @@ import torch
 def _train_dqn(order: str, minutes: float, seed: int, out: Path, demos: int):
     from dataclasses import replace
 
-    from learned_policy.agent import FAST_PRESET
+    from learned_policy.agent import AFTERSTATE_PRESET, FAST_PRESET
     from learned_policy.policy import PlacementPolicy
     from learned_policy.training import TrainSettings, train
 
-    cfg = replace(FAST_PRESET, demo_episodes=demos)
+    cfg = replace(AFTERSTATE_PRESET if order == "agent" else FAST_PRESET, demo_episodes=demos)
     result = train(TrainSettings(order=order, seed=seed, minutes=minutes, out_dir=out / f"dqn_{order}_s{seed}",
                                  config=cfg, validate_every_s=max(30.0, 15 * minutes)), progress=False)
     policy = PlacementPolicy.load(result.best_path)
     return policy, result.env_steps
+
+
+def _train_dqn_job(order: str, minutes: float, seed: int, out: Path, demos: int) -> tuple[str, int]:
+    """`_train_dqn` for a worker process: returns (checkpoint path, env steps)."""
+    torch.set_num_threads(1)
+    policy, steps = _train_dqn(order, minutes, seed, out, demos)
+    return str(out / f"dqn_{order}_s{seed}" / "best.pt"), steps
 
 
 def _train_ppo(order: str, minutes: float, seed: int):
@@ -97,6 +106,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--demos", type=int, default=2000, help="planner demonstrations for our DQN (0 = pure RL)")
     parser.add_argument("--out", type=Path, default=Path("runs/bench_policy"))
+    parser.add_argument("--side-by-side", action="store_true",
+                        help="train both agents at the same time (DQN in a second process)")
     args = parser.parse_args()
     torch.set_num_threads(1)
 
@@ -107,15 +118,28 @@ def main() -> None:
     optimum = random_order_limit()[0] if args.order == "random" else 1.0
     rows = []
     for seed in range(args.seeds):
-        policy, dqn_steps = _train_dqn(args.order, args.minutes, seed, args.out, args.demos)
+        if args.side_by_side:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            from learned_policy.policy import PlacementPolicy
+
+            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+                job = pool.submit(_train_dqn_job, args.order, args.minutes, seed, args.out, args.demos)
+                model, ppo_steps = _train_ppo(args.order, args.minutes, seed)
+                path, dqn_steps = job.result()
+            policy = PlacementPolicy.load(path)
+        else:
+            policy, dqn_steps = _train_dqn(args.order, args.minutes, seed, args.out, args.demos)
+            model, ppo_steps = _train_ppo(args.order, args.minutes, seed)
         dqn = evaluate(policy.decide, args.order, 3, args.episodes, seed=1)
-        model, ppo_steps = _train_ppo(args.order, args.minutes, seed)
         ppo = evaluate(_ppo_decider(model), args.order, 3, args.episodes, seed=1)
         rows.append((seed, dqn.successes, dqn_steps, ppo.successes, ppo_steps))
     rnd = evaluate(random_legal_decider(0), args.order, 3, 10_000, seed=1)
 
     n = args.episodes
-    print(f"order={args.order}, level 3, {args.minutes:g} min training each, {n} greedy episodes, "
+    mode = "side by side" if args.side_by_side else "one after the other"
+    print(f"order={args.order}, level 3, {args.minutes:g} min training each ({mode}), {n} greedy episodes, "
           f"optimum {100 * optimum:.1f}%")
     print(f"{'agent':14s} {'seed':>4s} {'success %':>10s} {'Wilson 95% CI':>16s} {'% of optimum':>13s} {'env steps':>10s}")
     for seed, ds, dsteps, ps, psteps in rows:

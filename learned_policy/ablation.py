@@ -3,8 +3,9 @@ evaluated greedily at level 3; mean and worst over seeds, with Wilson intervals 
 
 Arms, each adding one thing to the previous: plain DQN without the mask (illegal actions end the episode
 with the `invalid` penalty), + legal-action mask, + curriculum, then the head compared (flat -> the
-paper's split Q_ori + Q_pos -> our cells head), and finally + exact-planner demonstrations (DQfD).
-Arms without demonstrations are the pure-RL results.
+paper's split Q_ori + Q_pos -> our cells head -> the afterstate network); the cells head and the
+afterstate network also with exact-planner demonstrations (DQfD). Arms without demonstrations are the
+pure-RL results. Every arm uses the gravity-symmetry replay augmentation of FAST_PRESET.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from learned_policy.action_tables import action_tables
-from learned_policy.agent import FAST_PRESET, DQNConfig
+from learned_policy.agent import AFTERSTATE_PRESET, FAST_PRESET, DQNConfig
 from learned_policy.evaluation import evaluate
 from learned_policy.policy import PlacementPolicy
 from learned_policy.training import TrainSettings, train
@@ -29,6 +30,8 @@ ARMS: dict[str, DQNConfig] = {
     "split-head": replace(_BASE, head="split"),
     "cells-head": replace(_BASE, head="cells"),
     "cells+demos": replace(_BASE, head="cells", demo_episodes=2000),
+    "afterstate": replace(AFTERSTATE_PRESET, demo_episodes=0),
+    "afterstate+demos": replace(AFTERSTATE_PRESET, demo_episodes=2000),
 }
 EVAL_SEED = 1
 

@@ -13,7 +13,7 @@ from torch import nn
 
 from learned_policy.action_tables import action_tables
 from learned_policy.masks import PAPER_MASK, MaskConfig, legal_masks_compact
-from learned_policy.networks import QNetwork, action_features
+from learned_policy.networks import AfterstateNetwork, QNetwork, action_features, afterstate_inputs
 from learned_policy.observation import OBS_DIM, encode_observations
 
 NEG_INF = -1e9
@@ -47,10 +47,12 @@ class DQNConfig:
     demo_episodes: int = 0               # exact-planner demonstrations put in the replay (DQfD)
     demo_margin: float = 0.8
     demo_loss_weight: float = 1.0
+    demo_margin_rows: int = 0            # > 0: the margin loss uses at most this many demo rows per batch
     curriculum: bool = True
     promote_threshold: float = 0.9
     promote_window: int = 200
     final_mix: float = 0.5               # at the final level, chance that an episode starts at a lower level
+    symmetry_augment: bool = True        # replay batches under random gravity symmetries (augmentation.py)
 
     def to_dict(self) -> dict:
         """Plain dict (for checkpoints and metrics)."""
@@ -63,9 +65,13 @@ PAPER_PRESET = DQNConfig(
     head="flat", dueling=False, hidden=(512, 256), dropout=0.3, learning_rate=1e-4, gamma=0.99,
     batch_size=512, buffer_size=50_000, epsilon_start=0.9, epsilon_end=0.1, epsilon_decay_episodes=40_000,
     target_update_episodes=20, warmup_episodes=1_000, grad_clip=1.0, updates_per_step=1.0,
+    symmetry_augment=False,
 )
 FAST_PRESET = DQNConfig()
-PRESETS: dict[str, DQNConfig] = {"paper": PAPER_PRESET, "fast": FAST_PRESET}
+# Agent mode: the afterstate network (networks.py). Every legal next pair is evaluated for the target, so
+# the layers are narrower and the margin loss samples 16 demo rows, to keep an update near the cells head's cost.
+AFTERSTATE_PRESET = replace(FAST_PRESET, head="afterstate", hidden=(128, 64), demo_margin_rows=16)
+PRESETS: dict[str, DQNConfig] = {"paper": PAPER_PRESET, "fast": FAST_PRESET, "afterstate": AFTERSTATE_PRESET}
 
 
 def config_from_dict(values: dict) -> DQNConfig:
@@ -75,10 +81,12 @@ def config_from_dict(values: dict) -> DQNConfig:
     return replace(FAST_PRESET, **values)
 
 
-def build_network(config: DQNConfig) -> QNetwork:
+def build_network(config: DQNConfig) -> QNetwork | AfterstateNetwork:
     """A fresh Q-network for a config."""
     t = action_tables()
     c = t.compact
+    if config.head == "afterstate":
+        return AfterstateNetwork(OBS_DIM, config.hidden, afterstate_inputs(t.piece[c], t.cells[c]))
     features = action_features(config.head, t.piece[c], t.orientation[c], t.anchor[c], t.cells[c])
     return QNetwork(OBS_DIM, config.hidden, features, config.dueling, config.dropout)
 
@@ -99,11 +107,11 @@ class MaskedDQN:
     @torch.inference_mode()
     def greedy(self, obs: np.ndarray, mask: np.ndarray) -> int:
         """The legal action (of the 2,484) with the highest Q."""
-        self.online.eval()
-        q = self.online(torch.from_numpy(obs[None])).numpy()[0]
-        self.online.train()
         compact = action_tables().compact
-        return int(compact[np.argmax(np.where(mask[compact], q, NEG_INF))])
+        self.online.eval()
+        q = self.online.q_masked(torch.from_numpy(obs[None]), torch.from_numpy(mask[compact][None]), NEG_INF)
+        self.online.train()
+        return int(compact[int(q[0].argmax())])
 
     def act(self, obs: np.ndarray, mask: np.ndarray, epsilon: float, rng: np.random.Generator) -> int:
         """Epsilon-greedy over legal actions (over all actions when the mask is off)."""
@@ -125,24 +133,27 @@ class MaskedDQN:
         actions = torch.from_numpy(action_tables().compact_of[batch["action"]])
         rewards = torch.from_numpy(batch["reward"].astype(np.float32)) * cfg.reward_scale
         done = torch.from_numpy(batch["done"].astype(np.float32))
-        # One online pass over s and s' (cheaper than two on a CPU); s' needs no gradient.
-        both = self.online(torch.cat([obs, next_obs]))
-        q_all, online_next = both[: len(obs)], both[len(obs):].detach()
-        q = q_all.gather(1, actions[:, None])[:, 0]
+        q = self.online.q_taken(obs, actions)
         with torch.no_grad():
-            best = online_next.masked_fill(~next_mask, NEG_INF).argmax(dim=1, keepdim=True)
-            next_q = self.target(next_obs).gather(1, best)[:, 0]
+            best = self.online.q_masked(next_obs, next_mask, NEG_INF).argmax(dim=1)
+            next_q = self.target.q_taken(next_obs, best)
             next_q = torch.where(next_mask.any(dim=1), next_q, torch.zeros_like(next_q))
             y = rewards + cfg.gamma * (1.0 - done) * next_q
         td = y - q
         w = torch.from_numpy(weights)
         loss = (w * nn.functional.smooth_l1_loss(q, y, reduction="none")).mean()
-        demo = torch.from_numpy(batch["demo"].astype(bool))
-        if demo.any():
-            legal = torch.from_numpy(legal_masks_compact(batch["occ"], batch["rem"], batch["cur"], self.mask))
-            margin = torch.full_like(q_all, cfg.demo_margin).scatter(1, actions[:, None], 0.0)
-            best_other = (q_all + margin).masked_fill(~legal, NEG_INF).max(dim=1).values
-            large_margin = (best_other - q)[demo]
+        demo_rows = np.flatnonzero(batch["demo"])
+        if cfg.demo_margin_rows > 0:
+            demo_rows = demo_rows[: cfg.demo_margin_rows]  # the batch is already a random sample
+        demo = torch.zeros(len(batch["demo"]), dtype=torch.bool)
+        demo[torch.from_numpy(demo_rows)] = True
+        if demo.any() and cfg.demo_loss_weight > 0:
+            legal = torch.from_numpy(legal_masks_compact(batch["occ"][demo.numpy()], batch["rem"][demo.numpy()],
+                                                         batch["cur"][demo.numpy()], self.mask))
+            q_demo = self.online.q_masked(obs[demo], legal, NEG_INF)
+            margin = torch.full_like(q_demo, cfg.demo_margin).scatter(1, actions[demo][:, None], 0.0)
+            best_other = (q_demo + margin).max(dim=1).values
+            large_margin = best_other - q[demo]
             loss = loss + cfg.demo_loss_weight * large_margin.mean()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()

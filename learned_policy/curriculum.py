@@ -3,6 +3,13 @@ and promote automatically when the rolling success rate reaches a threshold.
 
 The removed pieces are the last ones of a random *executable* build order of that solution (each piece
 legal under the mask when placed), so every start state is one the robot could really have built.
+
+Level 3 in agent mode: from the empty cube a greedy policy is deterministic, so "1,000 episodes" would be
+one episode replayed. There, level 3 removes 4, 5, 6 or all 7 pieces (uniformly): a quarter of the
+episodes is the paper's empty cube, the rest are executable partial builds with 1-3 pieces in place,
+which is what the robot resumes from after Recover took a piece back out, after a restart, or after the
+exact fallback placed the first pieces. Random mode keeps the empty cube (the random arrival order
+already makes its episodes differ, and the 67.52 % optimum is for the empty cube).
 """
 
 from __future__ import annotations
@@ -17,6 +24,7 @@ from learned_policy.action_tables import action_tables
 from learned_policy.masks import PAPER_MASK, MaskConfig, default_grasp_rule
 
 LEVEL_PIECES_REMOVED: dict[int, int] = {1: 2, 2: 3, 3: 7}
+AGENT_LEVEL3_REMOVED: tuple[int, ...] = (4, 5, 6, 7)
 ALL_PIECES = (1 << 7) - 1
 
 
@@ -68,12 +76,19 @@ def random_build_order(solution: np.ndarray, rng: np.random.Generator,
     return extend([], 0, actions)
 
 
-def start_state(level: int, rng: np.random.Generator, solutions: np.ndarray | None = None,
-                mask: MaskConfig = PAPER_MASK) -> tuple[int, int]:
-    """(occupancy, remaining pieces) of a fresh episode at a curriculum level."""
+def pieces_removed(level: int, order: str, rng: np.random.Generator) -> int:
+    """How many pieces a fresh episode at `level` starts without (agent-mode L3 draws 4-7, see above)."""
     if level not in LEVEL_PIECES_REMOVED:
         raise ValueError(f"unknown curriculum level {level}; expected 1, 2 or 3")
-    removed = LEVEL_PIECES_REMOVED[level]
+    if level == 3 and order == "agent":
+        return AGENT_LEVEL3_REMOVED[int(rng.integers(len(AGENT_LEVEL3_REMOVED)))]
+    return LEVEL_PIECES_REMOVED[level]
+
+
+def start_state(level: int, rng: np.random.Generator, solutions: np.ndarray | None = None,
+                mask: MaskConfig = PAPER_MASK, order: str = "random") -> tuple[int, int]:
+    """(occupancy, remaining pieces) of a fresh episode at a curriculum level and order mode."""
+    removed = pieces_removed(level, order, rng)
     if removed == 7:
         return 0, ALL_PIECES
     table = cube_solutions() if solutions is None else solutions

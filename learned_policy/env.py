@@ -48,7 +48,7 @@ class SomaAssemblyEnv(gym.Env):
         """Start an episode at `options["level"]` (default: the env's level)."""
         super().reset(seed=seed)
         level = int((options or {}).get("level", self.level))
-        self.occupancy, self.remaining = start_state(level, self.np_random, mask=self.mask_config)
+        self.occupancy, self.remaining = start_state(level, self.np_random, mask=self.mask_config, order=self.order)
         self.history = PlacementHistory()
         self._draw_current()
         self._mask = self._compute_mask()

@@ -30,6 +30,9 @@ class EvalResult:
     dead_ends: int
     dead_end_pieces_left: dict[int, int] = field(default_factory=dict)
     mean_reward: float = 0.0
+    distinct_starts: int = 0           # different (occupancy, remaining) start states
+    distinct_episodes: int = 0         # different (start state, arrival order, action sequence) episodes
+    starts_by_pieces_left: dict[int, int] = field(default_factory=dict)
 
     @property
     def success_rate(self) -> float:
@@ -56,6 +59,9 @@ def evaluate(decide: Decider, order: str, level: int, episodes: int, seed: int,
     step_sizes: dict[int, list[int]] = {}
     dead_left: Counter[int] = Counter()
     rewards = []
+    starts: set[tuple[int, int]] = set()
+    played: set[tuple[int, ...]] = set()
+    start_left: Counter[int] = Counter()
     iterator = range(episodes)
     if progress:
         from tqdm import tqdm
@@ -63,6 +69,9 @@ def evaluate(decide: Decider, order: str, level: int, episodes: int, seed: int,
         iterator = tqdm(iterator, desc=f"eval L{level} {order}", unit="ep")
     for ep in iterator:
         _obs, info = env.reset(seed=seed + ep)
+        starts.add((env.occupancy, env.remaining))
+        start_left[info["pieces_left"]] += 1
+        trace = [env.occupancy, env.remaining]
         done, step, total = not info["action_mask"].any(), 0, 0.0
         if done:
             dead += 1
@@ -71,10 +80,12 @@ def evaluate(decide: Decider, order: str, level: int, episodes: int, seed: int,
             mask_now = info["action_mask"]
             step_sizes.setdefault(step, []).append(int(mask_now.sum()))
             action = decide(env.occupancy, env.remaining, env.current, mask_now)
+            trace += [env.current, action]
             _obs, reward, done, _trunc, info = env.step(action)
             total += reward
             step += 1
         rewards.append(total)
+        played.add(tuple(trace))
         successes += info["success"]
         invalid += info["invalid"]
         if info["dead_end"]:
@@ -87,6 +98,8 @@ def evaluate(decide: Decider, order: str, level: int, episodes: int, seed: int,
         mask_size_by_step=[float(np.mean(step_sizes[k])) for k in sorted(step_sizes)],
         dead_ends=dead, dead_end_pieces_left=dict(sorted(dead_left.items())),
         mean_reward=float(np.mean(rewards)) if rewards else 0.0,
+        distinct_starts=len(starts), distinct_episodes=len(played),
+        starts_by_pieces_left=dict(sorted(start_left.items())),
     )
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from learned_policy.action_tables import action_tables
 from learned_policy.checkpoint import load_checkpoint, shipped_checkpoint
 from learned_policy.masks import MaskConfig, legal_masks_compact
-from learned_policy.networks import NumpyPolicy
+from learned_policy.networks import NumpyAfterstatePolicy, NumpyPolicy, numpy_policy
 from learned_policy.observation import encode_observation
 
 
@@ -21,7 +21,7 @@ from learned_policy.observation import encode_observation
 class PlacementPolicy:
     """A greedy masked policy: `decide(occupancy, remaining, current)` -> action index or None."""
 
-    network: NumpyPolicy
+    network: NumpyPolicy | NumpyAfterstatePolicy
     mask: MaskConfig
     order: str
     meta: dict
@@ -31,7 +31,7 @@ class PlacementPolicy:
              mask: MaskConfig | None = None) -> PlacementPolicy:
         """Load a checkpoint (default: the shipped one for `order`); `mask` overrides the stored switches."""
         net, _config, stored_mask, stored_order, meta = load_checkpoint(path or shipped_checkpoint(order))
-        return cls(NumpyPolicy(net), mask or stored_mask, stored_order, meta)
+        return cls(numpy_policy(net), mask or stored_mask, stored_order, meta)
 
     def q_values(self, occupancy: int, remaining: int, current: int = -1) -> np.ndarray:
         """Q for the 688 inside actions of a state (`action_tables().compact` order, unmasked)."""
@@ -48,5 +48,4 @@ class PlacementPolicy:
             inside_legal = legal[compact]
         if not inside_legal.any():
             return None
-        q = self.q_values(occupancy, remaining, current)
-        return int(compact[np.argmax(np.where(inside_legal, q, -np.inf))])
+        return int(compact[self.network.best(encode_observation(occupancy, remaining, current), inside_legal)])

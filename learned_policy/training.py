@@ -2,8 +2,8 @@
 optional exact-planner demonstrations, periodic greedy validation, checkpoints and a metrics file.
 
 Model selection: every `validate_every_s` seconds the greedy policy plays `validate_episodes` episodes
-at level 3 (agent mode: L1 and L2 too, scored by the worst) on validation seeds (disjoint from the
-evaluation seeds of `soma eval`); the best is kept as `best.pt`, the last as `last.pt`.
+at level 3 (agent mode: at each of L1, L2 and L3, scored by the worst) on validation seeds (disjoint
+from the evaluation seeds of `soma eval`); the best is kept as `best.pt`, the last as `last.pt`.
 """
 
 from __future__ import annotations
@@ -19,13 +19,14 @@ import torch
 
 from learned_policy.action_tables import action_tables
 from learned_policy.agent import DQNConfig, MaskedDQN
+from learned_policy.augmentation import augment_batch
 from learned_policy.checkpoint import save_checkpoint
 from learned_policy.curriculum import Curriculum
 from learned_policy.demonstrations import demonstration_transitions
 from learned_policy.env import SomaAssemblyEnv
 from learned_policy.evaluation import evaluate
 from learned_policy.masks import MaskConfig
-from learned_policy.networks import NumpyPolicy
+from learned_policy.networks import numpy_policy
 from learned_policy.observation import encode_observation
 from learned_policy.policy import PlacementPolicy
 from learned_policy.replay import PrioritizedReplay
@@ -75,7 +76,7 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
     torch.set_num_threads(1)
     cfg, out = settings.config, Path(settings.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "validation.csv").write_text("episode,env_steps,updates,wall_s,level,validation_success\n")
+    (out / "validation.csv").write_text("episode,env_steps,updates,wall_s,level,validation_success,by_level\n")
     rng = np.random.default_rng(settings.seed)
     agent = MaskedDQN(cfg, settings.mask, seed=settings.seed)
     replay = PrioritizedReplay(cfg.buffer_size, REPLAY_COLUMNS, alpha=cfg.per_alpha, seed=settings.seed)
@@ -127,6 +128,8 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
                 update_credit += cfg.updates_per_step
                 while update_credit >= 1.0:
                     idx, batch, weights = replay.sample(cfg.batch_size, beta)
+                    if cfg.symmetry_augment:
+                        batch = augment_batch(batch, rng)
                     loss, td = agent.update(batch, weights)
                     replay.update_priorities(idx, td)
                     losses.append(loss)
@@ -144,7 +147,8 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
                      "env_steps": steps, "wall_s": time.monotonic() - start})
         now = time.monotonic()
         if now >= next_validation or now >= deadline or episode >= settings.max_episodes:
-            rate = _validate(agent, settings)
+            by_level = _validate(agent, settings)
+            rate = min(by_level.values())
             meta_now = {**meta, "episodes": episode, "env_steps": steps, "updates": agent.updates,
                         "wall_s": now - start, "validation_success": rate, "level": curriculum.level}
             save_checkpoint(last_path, agent.online, cfg, settings.mask, settings.order, meta_now)
@@ -153,7 +157,9 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
                 save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order, meta_now)
             rows[-1]["validation_success"] = rate
             with (out / "validation.csv").open("a") as log:
-                log.write(f"{episode},{steps},{agent.updates},{now - start:.1f},{curriculum.level},{rate:.4f}\n")
+                levels = " ".join(f"L{k}={v:.4f}" for k, v in by_level.items())
+                log.write(f"{episode},{steps},{agent.updates},{now - start:.1f},{curriculum.level},{rate:.4f},"
+                          f"{levels}\n")
             next_validation = time.monotonic() + settings.validate_every_s
         if bar is not None and episode % 50 == 0:
             bar.n = min(bar.total, int(time.monotonic() - start))
@@ -175,8 +181,9 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
     return result
 
 
-def _validate(agent: MaskedDQN, settings: TrainSettings) -> float:
-    policy = PlacementPolicy(NumpyPolicy(agent.online), settings.mask, settings.order, {})
+def _validate(agent: MaskedDQN, settings: TrainSettings) -> dict[int, float]:
+    """Greedy validation success per level (random mode: level 3 only)."""
+    policy = PlacementPolicy(numpy_policy(agent.online), settings.mask, settings.order, {})
     # The unmasked ablation is judged as it acts: greedy over every inside action.
     everything = action_tables().inside
 
@@ -184,12 +191,11 @@ def _validate(agent: MaskedDQN, settings: TrainSettings) -> float:
         return policy.decide(occ, rem, cur, legal if agent.config.use_mask else everything)
 
     if settings.order == "random":
-        return evaluate(decide, "random", 3, settings.validate_episodes, VALIDATION_SEED, settings.mask).success_rate
-    # Agent mode: L3 always starts empty, so one greedy episode is all of L3; L1 and L2 vary.
-    half = max(1, settings.validate_episodes // 2)
-    rates = [evaluate(decide, "agent", level, n, VALIDATION_SEED, settings.mask).success_rate
-             for level, n in ((1, half), (2, half), (3, 1))]
-    return min(rates)
+        levels = (3,)
+    else:  # agent mode: every level must be solved, so a checkpoint is scored by its worst level
+        levels = (1, 2, 3)
+    return {level: evaluate(decide, settings.order, level, settings.validate_episodes, VALIDATION_SEED,
+                            settings.mask).success_rate for level in levels}
 
 
 def _write_metrics(path: Path, rows: list[dict]) -> None:

@@ -33,6 +33,18 @@ def test_level_start_states_remove_the_right_number_and_can_be_completed():
             assert bin(occ).count("1") == sizes
             assert completable_in_agent_mode(occ, rem)
     assert start_state(3, rng) == (0, 127)
+    assert start_state(3, rng, order="random") == (0, 127)
+
+
+def test_agent_level3_mixes_the_empty_cube_with_executable_partial_builds():
+    rng = np.random.default_rng(1)
+    starts = [start_state(3, rng, order="agent") for _ in range(400)]
+    left = np.array([bin(rem).count("1") for _, rem in starts])
+    assert set(left) == {4, 5, 6, 7}
+    assert all(abs(np.mean(left == n) - 0.25) < 0.07 for n in (4, 5, 6, 7))
+    assert all((occ == 0) == (rem == 127) for occ, rem in starts)
+    assert len(set(starts)) > 250
+    assert all(completable_in_agent_mode(occ, rem) for occ, rem in starts[:10] if bin(rem).count("1") == 4)
 
 
 def test_promotion_after_window_at_threshold():

@@ -21,11 +21,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--seed", type=int, default=0, help="seed of the whole run (default 0)")
     train.add_argument("--minutes", type=float, default=30.0, help="wall-clock budget in minutes (default 30)")
     train.add_argument("--episodes", type=int, default=10_000_000, help="stop after this many episodes")
-    train.add_argument("--preset", choices=("fast", "paper"), default="fast",
-                       help="hyperparameter preset: ours (fast) or the paper's table (paper)")
-    train.add_argument("--head", choices=("flat", "split", "cells"), help="Q head (default: the preset's)")
+    train.add_argument("--preset", choices=("fast", "afterstate", "paper"), default=None,
+                       help="hyperparameter preset: ours (fast: cells head), the afterstate network "
+                            "(default for --order agent), or the paper's table (paper); default: afterstate "
+                            "for --order agent, fast for --order random")
+    train.add_argument("--head", choices=("flat", "split", "cells", "afterstate"),
+                       help="Q head (default: the preset's); afterstate scores each legal (state, placement) "
+                            "pair with one MLP")
+    train.add_argument("--hidden", default=None,
+                       help="hidden layer widths, comma-separated (e.g. 256,128; default: the preset's)")
     train.add_argument("--dueling", choices=("on", "off"), help="dueling value stream (default: the preset's)")
     train.add_argument("--demos", type=int, default=None, help="exact-planner demonstration episodes (DQfD)")
+    train.add_argument("--demo-loss-weight", type=float, default=None,
+                       help="weight of the DQfD large-margin loss on demonstrations (0: demonstrations are "
+                            "replayed transitions only; default: the preset's)")
     train.add_argument("--buffer", type=int, default=None, help="replay capacity (default: the preset's)")
     train.add_argument("--no-curriculum", action="store_true", help="train on level 3 only")
     train.add_argument("--no-mask", action="store_true",
@@ -36,6 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--final-mix", type=float, default=None,
                        help="at level 3, chance an episode starts at a lower level (default: the preset's)")
     train.add_argument("--validate-every", type=float, default=120.0, help="seconds between greedy validations")
+    train.add_argument("--validate-episodes", type=int, default=300,
+                       help="greedy validation episodes (per level in agent mode; default 300)")
     train.add_argument("--out", type=Path, default=None, help="output folder (default runs/dqn_<order>_s<seed>)")
     train.add_argument("--ship", action="store_true",
                        help="copy best.pt to learned_policy/checkpoints/dqn_<order>.pt when done")
@@ -44,7 +55,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ev = subparsers.add_parser(
         "eval", help="greedy evaluation of a policy with a Wilson 95%% interval",
         description="Play fresh episodes greedily and report success (Wilson 95% CI), mean legal-mask size per "
-                    "step and dead ends. Last line: 'level <L> greedy success: <x>% (Wilson 95% CI <lo>-<hi>)'.")
+                    "step, dead ends and how many episodes were distinct. Level 1/2: a random solution with the "
+                    "last 2/3 pieces of a random executable build order removed; level 3: the empty cube "
+                    "(order random), or in agent mode the empty cube or an executable partial build with 1-3 "
+                    "pieces placed, a quarter each. Last line: "
+                    "'level <L> greedy success: <x>% (Wilson 95% CI <lo>-<hi>)'.")
     ev.add_argument("--policy", type=Path, default=None,
                     help="checkpoint (default: the shipped one for --order); 'random' for the random legal policy")
     ev.add_argument("--level", type=int, choices=(1, 2, 3), default=3, help="curriculum level (default 3)")
@@ -87,16 +102,30 @@ def _train(args: argparse.Namespace) -> int:
 
     if args.minutes <= 0:
         return _fail(f"--minutes must be > 0, got {args.minutes}")
-    cfg = PRESETS[args.preset]
+    if args.validate_episodes <= 0:
+        return _fail(f"--validate-episodes must be > 0, got {args.validate_episodes}")
+    cfg = PRESETS[args.preset or ("afterstate" if args.order == "agent" else "fast")]
     changes: dict = {}
     if args.head:
         changes["head"] = args.head
     if args.dueling:
         changes["dueling"] = args.dueling == "on"
+    if args.hidden is not None:
+        try:
+            widths = tuple(int(w) for w in args.hidden.split(","))
+        except ValueError:
+            widths = ()
+        if not widths or min(widths) < 1:
+            return _fail(f"--hidden must be positive integers separated by commas, got {args.hidden!r}")
+        changes["hidden"] = widths
     if args.demos is not None:
         if args.demos < 0:
             return _fail(f"--demos must be >= 0, got {args.demos}")
         changes["demo_episodes"] = args.demos
+    if args.demo_loss_weight is not None:
+        if args.demo_loss_weight < 0:
+            return _fail(f"--demo-loss-weight must be >= 0, got {args.demo_loss_weight}")
+        changes["demo_loss_weight"] = args.demo_loss_weight
     if args.buffer is not None:
         if args.buffer < 1000:
             return _fail(f"--buffer must be >= 1000, got {args.buffer}")
@@ -117,7 +146,8 @@ def _train(args: argparse.Namespace) -> int:
     out = args.out or Path(f"runs/dqn_{args.order}_s{args.seed}")
     command = "soma " + " ".join(sys.argv[1:]) if sys.argv and sys.argv[0].endswith("soma") else ""
     settings = TrainSettings(order=args.order, seed=args.seed, minutes=args.minutes, max_episodes=args.episodes,
-                             out_dir=out, config=cfg, validate_every_s=args.validate_every, command=command)
+                             out_dir=out, config=cfg, validate_every_s=args.validate_every,
+                             validate_episodes=args.validate_episodes, command=command)
     result = train(settings)
     plot_training(result.metrics_path, out)
     print(f"episodes {result.episodes}, env steps {result.env_steps}, updates {result.updates}, "
@@ -155,6 +185,10 @@ def _eval(args: argparse.Namespace) -> int:
         decide, label = policy.decide, str(args.policy or f"shipped checkpoint ({args.order})")
     result = evaluate(decide, args.order, args.level, args.episodes, args.seed, progress=True)
     print(f"policy: {label}; order {args.order}; level {args.level}; {args.episodes} episodes from seed {args.seed}")
+    print(_episode_description(args.order, args.level))
+    starts = ", ".join(f"{k} pieces to place: {v}" for k, v in result.starts_by_pieces_left.items())
+    print(f"distinct start states: {result.distinct_starts}; distinct episodes: {result.distinct_episodes} "
+          f"of {result.episodes} ({starts})")
     print(f"mean legal-mask size per step: {result.mean_mask_size:.1f} "
           f"(by step: {', '.join(f'{s:.1f}' for s in result.mask_size_by_step)})")
     left = ", ".join(f"{k} pieces left: {v}" for k, v in result.dead_end_pieces_left.items()) or "none"
@@ -162,6 +196,18 @@ def _eval(args: argparse.Namespace) -> int:
           f"mean reward {result.mean_reward:.1f}")
     print(result.summary_line())
     return 0
+
+
+def _episode_description(order: str, level: int) -> str:
+    """How this level's episodes start, in one line (README: curriculum)."""
+    if level in (1, 2):
+        return (f"episodes: a random one of the 11,520 solutions built in a random executable order, the last "
+                f"{level + 1} pieces removed")
+    if order == "agent":
+        return ("episodes: a quarter start from the empty cube, the rest from an executable partial build "
+                "(random solution, random executable order) with 1-3 pieces in place, as the robot resumes "
+                "after Recover or a restart")
+    return "episodes: the empty cube, pieces arriving in uniformly random order"
 
 
 def _ablation(args: argparse.Namespace) -> int:
