@@ -33,12 +33,13 @@ OBLIQUE_AZIMUTHS = (260.0, 140.0)
 
 
 class _Look(StatefulAction):
-    """Move the camera above a point, settle, capture, observe."""
+    """Move the camera above a point (or to a camera pose), settle, capture; more views while `next_target`
+    asks for them; then act on all the views."""
+
+    _optional = False  # whether the view under way may be skipped when the arm cannot reach it
 
     def _look_target(self) -> tuple[float, float]:
         raise NotImplementedError
-
-    _optional = False
 
     def _go_to(self, target: tuple[float, float] | np.ndarray, optional: bool = False) -> None:
         # A target is a point on the table to look down at from the view height, or a 4x4 camera pose.

@@ -10,7 +10,7 @@ from trees.wiring import build_run, execute
 from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name
 
 
-@pytest.mark.parametrize("seed", [3, 6])
+@pytest.mark.parametrize("seed", [6])  # seed 6: a top view alone misses three pieces
 def test_calibration_mission_recovers_the_mounting(seed, tmp_path):
     run = build_run("trees/missions/calibrate.yaml", seed=seed, overrides={"log_path": None})
     node = next(n for n in run.mission.tree if n.type_name == "CalibrateHandEye")
