@@ -170,6 +170,7 @@ def detect_pieces(
     plane = fit_table_plane(points)
     on_stand = np.zeros(len(points), dtype=bool)
     stand_entries: list[tuple[Segment, list[_Candidate]]] = []
+    stand_support: tuple[Plane, TableRaster] | None = None
     if stand is not None:
         # The stand is known geometry: its own surfaces are masked out, and what lies on its top is detected
         # with the top as the support plane (its height from the measured table, the stand stands on it).
@@ -177,9 +178,10 @@ def detect_pieces(
         on_stand = near
         top_seen = near & ~above_top & (np.abs(top_plane.height(points)) <= settings.table_clearance)
         if np.count_nonzero(above_top) >= settings.min_segment_points and np.count_nonzero(top_seen) >= 3:
+            stand_support = (top_plane, table_raster(points[top_seen], top_plane))
             stand_entries = _explain_segments(
-                points[above_top], None if colors is None else colors[above_top], top_plane,
-                table_raster(points[top_seen], top_plane), views, models, settings, rng)
+                points[above_top], None if colors is None else colors[above_top], *stand_support, views, models,
+                settings, rng)
     on_table, above = split_table(points, plane, settings.table_clearance)
     above &= (plane.height(points) < settings.max_height) & ~on_stand
     table = table_raster(points[on_table][::2], plane)
@@ -189,12 +191,18 @@ def detect_pieces(
     entries = stand_entries + entries
     chosen = _assign_letters(entries, settings)
     # Segments nothing explains, and those that lost their letter to a better fit, may be fragments of a
-    # piece no view saw whole: try each with its neighbours, then assign again (on the table only).
-    table_entries, merged = _merge_fragments(
-        entries[stand_count:], {i - stand_count for i in chosen if i >= stand_count}, plane, table, views, models,
-        settings, rng)
-    if merged:
-        entries = entries[:stand_count] + table_entries
+    # piece no view saw whole (a top view misses the side faces between a piece's levels): try each with its
+    # neighbours on the same support, then assign again.
+    stand_part, table_part = entries[:stand_count], entries[stand_count:]
+    merged_any = False
+    if stand_support is not None and stand_part:
+        stand_part, merged = _merge_fragments(stand_part, {i for i in chosen if i < stand_count}, *stand_support,
+                                              views, models, settings, rng)
+        merged_any |= merged
+    table_part, merged = _merge_fragments(table_part, {i - stand_count for i in chosen if i >= stand_count}, plane,
+                                          table, views, models, settings, rng)
+    if merged_any or merged:
+        entries = stand_part + table_part
         chosen = _assign_letters(entries, settings)
     unexplained = [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
     detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
