@@ -1,5 +1,6 @@
 """The shipped checkpoints load by default and play as documented in learned_policy/README.md."""
 
+from learned_policy.action_tables import action_tables
 from learned_policy.checkpoint import shipped_checkpoint
 from learned_policy.evaluation import evaluate
 from learned_policy.policy import PlacementPolicy
@@ -8,7 +9,12 @@ from learned_policy.policy import PlacementPolicy
 def test_shipped_agent_checkpoint_builds_the_cube_from_empty():
     policy = PlacementPolicy.load(order="agent")
     assert shipped_checkpoint("agent").stat().st_size < 5_000_000 and policy.order == "agent"
-    assert evaluate(policy.decide, "agent", 3, 3, seed=1).successes == 3
+    occ, rem = 0, 127
+    while rem:  # the deterministic empty-cube episode, placed greedily to the end
+        a = policy.decide(occ, rem)
+        assert a is not None, f"dead end with pieces {rem:07b} left"
+        occ, rem = occ | int(action_tables().bits[a]), rem & ~(1 << int(action_tables().piece[a]))
+    assert occ == (1 << 27) - 1
     assert evaluate(policy.decide, "agent", 1, 200, seed=1).success_rate >= 0.95
 
 

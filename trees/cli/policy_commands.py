@@ -21,10 +21,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--seed", type=int, default=0, help="seed of the whole run (default 0)")
     train.add_argument("--minutes", type=float, default=30.0, help="wall-clock budget in minutes (default 30)")
     train.add_argument("--episodes", type=int, default=10_000_000, help="stop after this many episodes")
-    train.add_argument("--preset", choices=("fast", "afterstate", "paper"), default=None,
-                       help="hyperparameter preset: ours (fast: cells head), the afterstate network "
-                            "(default for --order agent), or the paper's table (paper); default: afterstate "
-                            "for --order agent, fast for --order random")
+    train.add_argument("--preset", choices=("fast", "afterstate", "paper"), default="fast",
+                       help="hyperparameter preset: ours (fast: cells head, the default), the afterstate "
+                            "network (afterstate), or the paper's table (paper)")
     train.add_argument("--head", choices=("flat", "split", "cells", "afterstate"),
                        help="Q head (default: the preset's); afterstate scores each legal (state, placement) "
                             "pair with one MLP")
@@ -104,7 +103,7 @@ def _train(args: argparse.Namespace) -> int:
         return _fail(f"--minutes must be > 0, got {args.minutes}")
     if args.validate_episodes <= 0:
         return _fail(f"--validate-episodes must be > 0, got {args.validate_episodes}")
-    cfg = PRESETS[args.preset or ("afterstate" if args.order == "agent" else "fast")]
+    cfg = PRESETS[args.preset]
     changes: dict = {}
     if args.head:
         changes["head"] = args.head
