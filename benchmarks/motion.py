@@ -3,7 +3,7 @@
 Task families (every task is geometrically feasible: some grasp inserts the piece without touching the
 partial assembly, and its target orientation can rest on the table):
   direct    the piece already lies in its target's rest class, anywhere in the staging area, any yaw;
-  regrasp   it lies in another stable class: the target needs tilted places on the regrasp area;
+  regrasp   it lies in another stable class from which tilted places on the regrasp stand reach the target's;
   wrist     direct, but 0.36-0.44 m from the base, where elbow-down top-down poses have J5 near 0;
   limits    direct, starting with J6 at 330-345 deg, so the nearest IK equivalents sit near the J6 limit;
   shoulder  direct, starting from a back-shoulder configuration (arm reaching over the base).
@@ -65,6 +65,7 @@ class Outcome:
     collisions: int = 0
     misplaced: bool = False
     note: str = ""
+    max_drop: float = 0.0  # m: the highest a tilted place released the piece above the stand's top
 
 
 def _class(rotation_index: int) -> tuple[int, int, int]:
@@ -118,7 +119,7 @@ def make_tasks(n: int, seed: int, kin: M0609Kinematics) -> list[tuple[str, PickP
         goals = target_classes(letter, target.orientation)
         stable = stable_classes(letter)
         inside = [k for k in stable if k in goals]
-        outside = [k for k in stable if k not in goals]
+        outside = [k for k in stable if k not in goals and minimum_regrasps(letter, k, target.orientation) is not None]
         if not inside or (family == "regrasp" and not outside):
             continue
         key = (outside if family == "regrasp" else inside)[rng.integers(len(outside if family == "regrasp" else inside))]
@@ -182,8 +183,11 @@ def validate(plan: PickPlacePlan, task: PickPlaceTask, scene: CollisionScene) ->
         if segment.gripper_after == "open":
             piece_pose = transfer.place_pose @ np.linalg.inv(transfer.tcp_in_piece)
             piece_cubes = cube_centers_in(piece_pose, letter)
-            if not transfer.insertion:  # a tilted place releases above the table: the piece drops onto it
-                piece_cubes[:, 2] -= piece_cubes[:, 2].min() - (DEFAULT_LAYOUT.table_height + CUBE / 2)
+            if not transfer.insertion:  # a tilted place releases 2 mm above the stand: the piece drops onto it
+                stand_top = DEFAULT_LAYOUT.regrasp_stand.top_z(DEFAULT_LAYOUT.table_height)
+                drop = piece_cubes[:, 2].min() - (stand_top + CUBE / 2)
+                out.max_drop = max(out.max_drop, float(drop))
+                piece_cubes[:, 2] -= drop
             transfer = next(transfers, transfer)
     expected = np.array(sorted(tuple(origin + (np.asarray(c, float) + 0.5) * CUBE) for c in task.target.cells))
     got = np.array(sorted(tuple(c) for c in piece_cubes))
@@ -255,6 +259,10 @@ def main() -> int:
             failures[why] = failures.get(why, 0) + 1
     if failures:
         print("guarded failures: " + ", ".join(f"{k} {v}" for k, v in failures.items()))
+    drops = [o.max_drop for _, o, p, *_ in rows["guarded"] if o.ok and p.regrasps]
+    if drops:
+        print(f"tilted places on the stand: release above its top at most {1000 * max(drops):.1f} mm "
+              f"(median {1000 * _median(drops):.1f} mm over {len(drops)} regrasp plans)")
     ok_g = sum(o.ok for _, o, *_ in rows["guarded"])
     ok_n = sum(o.ok for _, o, *_ in rows["naive"])
     print(f"guarded: {ok_g}/{len(tasks)} ok, naive: {ok_n}/{len(tasks)} ok")

@@ -41,19 +41,22 @@ from world_model.robot.posx import rot_z
 Cell = tuple[int, int, int]
 APPROACH = 0.08  # m above a pick or place pose where straight moves start and end
 LINE_SPEED_SCALE = 0.3  # straight moves near the pieces run at 30 % of the joint limits
-SPLIT_LIFT = 0.10
-MAX_REGRASP_ATTEMPTS = 12  # tilted-place poses tried per regrasp before the sequence is given up  # m: an intermediate waypoint is raised this much above the midpoint of a joint move
+SPLIT_LIFT = 0.10  # m: an intermediate waypoint is raised this much above the midpoint of a joint move
+MAX_REGRASP_ATTEMPTS = 12  # tilted-place poses tried per regrasp before the sequence is given up
+STAND_YAWS = (0.0, math.pi / 2, math.pi, -math.pi / 2)  # the square stand's four sides, all tried per tilted place
 
 
 @dataclass(frozen=True, slots=True)
 class PieceOnTable:
-    """A piece lying on the table: its rotation (index into ROTATIONS), where the corner of its rest cells'
-    bounding box lies (x, y in m), and a yaw about the vertical through that corner (rad)."""
+    """A piece lying on the table (or on the regrasp stand): its rotation (index into ROTATIONS), where the corner
+    of its rest cells' bounding box lies (x, y in m), a yaw about the vertical through that corner (rad), and the
+    height of what it rests on above the table (m: 0 on the table, the stand's height on the stand)."""
 
     letter: str
     rotation: int
     position: tuple[float, float]
     yaw: float = 0.0
+    support: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,7 +123,7 @@ def piece_pose_on_table(piece: PieceOnTable, layout: CellLayout = DEFAULT_LAYOUT
     yaw = rot_z(piece.yaw)
     pose = np.eye(4)
     pose[:3, :3] = yaw @ rotation
-    corner = np.array([piece.position[0], piece.position[1], layout.table_height])
+    corner = np.array([piece.position[0], piece.position[1], layout.table_height + piece.support])
     pose[:3, 3] = corner - yaw @ (_rest_offset(rotation, piece.letter) * CUBE)
     return pose
 
@@ -343,7 +346,7 @@ class PickPlacePlanner:
         sequences = regrasp_sequences(letter, _class_of(task.piece.rotation), goals, max_regrasps)
         if not final_grasps or not sequences:
             why = "no grasp can insert it without touching placed cubes" if not final_grasps else \
-                "its target orientation cannot rest stably on the table"
+                "no tilted places on the stand reach a rest its target orientation can be inserted from"
             return PickPlacePlan(False, why, planning_time=time.perf_counter() - started)
         table0 = {f"other{i}": piece_cubes(piece_pose_on_table(p, self.layout), p.letter)
                   for i, p in enumerate(task.other_pieces)}
@@ -378,12 +381,11 @@ class PickPlacePlanner:
                 tcp_in_piece = _tcp_in_piece(letter, piece.rotation, tilt.grasp.tcp, tilt.grasp.tool_rotation())
                 pick = piece_pose @ tcp_in_piece
                 table = dict(table0, piece=piece_cubes(piece_pose, letter))
-                for yaw in self._regrasp_yaws(letter, tilt.new_rotation, tcp_in_piece):
+                for yaw in STAND_YAWS:
                     attempts += 1
                     if attempts > MAX_REGRASP_ATTEMPTS:
                         return None
-                    new_piece = PieceOnTable(letter, tilt.new_rotation,
-                                             self._regrasp_corner(letter, tilt.new_rotation, yaw), yaw)
+                    new_piece = self._on_stand(letter, tilt, tcp_in_piece, yaw)
                     place = piece_pose_on_table(new_piece, self.layout) @ tcp_in_piece
                     place[2, 3] += tilt.drop
                     result = self._plan_transfer(task, q, table, letter, pick, place, tcp_in_piece,
@@ -422,21 +424,16 @@ class PickPlacePlanner:
                 return segments + segs, transfers + [transfer]
         return None
 
-    def _regrasp_corner(self, letter: str, rotation_index: int, yaw: float) -> tuple[float, float]:
-        """Where a piece set down on the regrasp area lies: its cells centred on the area, turned by yaw."""
-        cells = np.asarray(rest_cells(letter, rotation_index), float)
-        half = np.append((cells.max(axis=0)[:2] + 1) * CUBE / 2, 0.0)
-        cx, cy = self.layout.regrasp.center
-        corner = np.array([cx, cy, 0.0]) - rot_z(yaw) @ half
-        return (float(corner[0]), float(corner[1]))
+    def _on_stand(self, letter: str, tilt, tcp_in_piece: np.ndarray, yaw: float) -> PieceOnTable:
+        """The piece as a tilted place leaves it on the stand, turned by `yaw` (a multiple of 90 deg, so the
+        square stand looks the same to the gripper): the TCP where the set-down put it."""
+        stand = self.layout.regrasp_stand
+        probe = PieceOnTable(letter, tilt.new_rotation, (0.0, 0.0), yaw, stand.height)
+        tcp = piece_pose_on_table(probe, self.layout) @ tcp_in_piece
+        want = np.array(stand.center) + (rot_z(yaw) @ tilt.stand_tcp)[:2]
+        corner = want - tcp[:2, 3]
+        return PieceOnTable(letter, tilt.new_rotation, (float(corner[0]), float(corner[1])), yaw, stand.height)
 
-    def _regrasp_yaws(self, letter: str, rotation_index: int, tcp_in_piece: np.ndarray) -> list[float]:
-        """Yaws for a tilted place on the regrasp area: the horizontal tool axis across the radial direction
-        (both senses), then pointing away from and towards the base; the first the arm can do is used."""
-        probe = piece_pose_on_table(PieceOnTable(letter, rotation_index, (0.0, 0.0), 0.0), self.layout) @ tcp_in_piece
-        tool_angle = math.atan2(probe[1, 2], probe[0, 2])
-        radial = math.atan2(*self.layout.regrasp.center[::-1])
-        return [radial + offset - tool_angle for offset in (math.pi / 2, -math.pi / 2, 0.0, math.pi)]
 
 def _joint_samples(waypoints: np.ndarray) -> np.ndarray:
     """A joint move through its waypoints sampled at <= 1 deg (for the guard's limit checks)."""

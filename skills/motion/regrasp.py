@@ -4,8 +4,9 @@ tilted-place transitions, to the fewest regrasps that let the final insertion go
 Carrying a piece top-down only turns it about the vertical, so the piece can be inserted in a target
 orientation iff its rest class (which face points down) is the target's. A tilted place turns it by +-90 deg
 about the grasp's closing axis: the hand tilts until the tool z is horizontal and sets the piece down on the
-regrasp area, where it lands in another class. The edge exists when that class is stable and the tilted
-gripper and wrist clear the table (see MAX_RELEASE_DROP); each edge costs one regrasp.
+regrasp stand (cell_layout.regrasp_stand), released 2 mm above its top, where it lands in another class. The
+edge exists when the piece rests stably on the stand's top and every gripper part below the top passes beside
+the stand (skills.motion.stand); each edge costs one regrasp.
 """
 
 from __future__ import annotations
@@ -19,32 +20,29 @@ import numpy as np
 
 from skills.motion.grasps import (
     CUBE,
-    TABLE_CLEARANCE,
+    RELEASE_GAP,
     Grasp,
     rest_cells,
     rest_classes,
     stable_classes,
-    tool_boxes,
     top_down_grasps,
-    world_boxes,
 )
+from skills.motion.stand import stand_set_down
+from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 from world_model.puzzle.pieces import piece_by_name
 from world_model.puzzle.rotations import ROTATIONS, normalize, orientations, rotate
 from world_model.robot.posx import rot_x, rot_y
 
 RestClass = tuple[int, int, int]
-# With the tool horizontal, the wrist (the link_5 cylinder, 0.05 m radius and 0.11 m long, tilted with J5)
-# hangs up to ~70 mm below the TCP, so a piece grasped low is released above the table and drops onto its new
-# face: up to 62 mm, the choice taken. The better fix is a raised regrasp pedestal in the cell layout.
-WRIST_RADIUS = 0.072
-MAX_RELEASE_DROP = 0.062
+STAND_RELEASE = 0.002  # m above the stand's top where a tilted place opens the fingers
 
 
 @dataclass(frozen=True, slots=True)
 class TiltedPlace:
     """One regrasp: pick the piece in `rotation` with `grasp`, tilt by `angle` about the closing axis and set it
-    down; it then lies as `new_rotation` (index into ROTATIONS) with the TCP at `place_tcp` (cube units, in the
-    new rest's cell frame, release height included) and the tool rotated by `tool_rotation`."""
+    down on the stand; it then lies as `new_rotation` (index into ROTATIONS) with the TCP at `place_tcp` (cube
+    units, in the new rest's cell frame), the tool rotated by `tool_rotation`, and the TCP at `stand_tcp` (m, in
+    the stand's top frame with world axes) when the piece's yaw is 0."""
 
     rotation: int
     grasp: Grasp
@@ -52,7 +50,8 @@ class TiltedPlace:
     new_rotation: int
     place_tcp: tuple[float, float, float]
     tool_rotation: np.ndarray
-    drop: float  # m: the piece is released this far above the table so the tilted housing clears it
+    drop: float  # m: the piece is released this far above the stand's top
+    stand_tcp: np.ndarray
 
 
 def _rotation_index(matrix: np.ndarray) -> int:
@@ -66,9 +65,9 @@ def _axis_rotation(axis: int, angle: float) -> np.ndarray:
     return rot_x(angle) if axis == 0 else rot_y(angle)
 
 
-def tilted_places(letter: str, rotation_index: int) -> list[TiltedPlace]:
+def tilted_places(letter: str, rotation_index: int, layout: CellLayout = DEFAULT_LAYOUT) -> list[TiltedPlace]:
     """Every tilted place from a rest: each top-down grasp, tilted by +-90 deg about its closing axis, that
-    lands the piece in a stable class with the gripper clear of the table."""
+    sets the piece down stably on the stand with the gripper beside it."""
     cells = rest_cells(letter, rotation_index)
     stable = set(stable_classes(letter))
     rotated_cells = rotate(piece_by_name(letter).cells, ROTATIONS[rotation_index])
@@ -90,14 +89,13 @@ def tilted_places(letter: str, rotation_index: int) -> list[TiltedPlace]:
             offset = np.minimum(turn @ np.ones(3), 0.0)
             place_tcp = tcp_rot - (new_shift + offset)
             tool = turn.astype(float) @ grasp.tool_rotation()
-            boxes = world_boxes(tool_boxes(grasp.width), tool, place_tcp * CUBE)
-            lowest = min(float(boxes[:, 0, 2].min()), place_tcp[2] * CUBE - WRIST_RADIUS)
-            drop = max(0.0, TABLE_CLEARANCE - lowest)
-            if drop > MAX_RELEASE_DROP:
+            held = (np.asarray(cells, float) + 0.5 - np.asarray(grasp.tcp)) @ turn.T.astype(float) * CUBE
+            placed = stand_set_down(held, tool, grasp.width + 2 * RELEASE_GAP, CUBE, layout.regrasp_stand)
+            if placed is None:
                 continue
-            place_tcp = place_tcp + np.array([0.0, 0.0, drop / CUBE])
-            found.append(TiltedPlace(rotation_index, grasp, angle, index, tuple(place_tcp), tool, drop))
-    return sorted(found, key=lambda p: p.drop)
+            found.append(TiltedPlace(rotation_index, grasp, angle, index, tuple(place_tcp), tool, STAND_RELEASE,
+                                     placed.tcp))
+    return found
 
 
 def _down(rotation: np.ndarray) -> RestClass:

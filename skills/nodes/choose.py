@@ -2,8 +2,8 @@
 
 Both respect the graspable predicate: only placements a top-down transfer can reach from the piece's resting
 pose after at most two flips on the regrasp stand, with room for the fingers, that leave the rest of the figure
-buildable with the remaining pieces. A piece on the stand goes next, by one of its placements that need the
-fewest further flips (so a flipped piece is not turned again for another choice).
+buildable with the remaining pieces; among those, only the ones that need the fewest flips (a flip costs a pick
+and place). A piece on the stand goes next.
 """
 
 from __future__ import annotations
@@ -38,12 +38,12 @@ def stand_piece(grids: dict[str, RestingGrid], layout, table_z: float) -> str | 
 
 
 def feasible_first_steps(assembly: AssemblySection, grids: dict[str, RestingGrid], layout, rejected) -> list:
-    """(letter, cells) first steps that keep a full constrained build possible; with a piece on the stand,
-    only its steps that need the fewest flips."""
+    """(letter, cells) first steps that keep a full constrained build possible and need the fewest flips (each
+    flip costs a pick and place); with a piece on the stand, only that piece's."""
     placed = [(p.letter, p.cells) for p in assembly.placed]
     first = stand_piece(grids, layout, layout.table_height)
     steps = first_steps(assembly.figure_cells, placed, grids, layout, rejected, first_letter=first)
-    if first is None or not steps:
+    if not steps:
         return steps
     occupied = assembly.occupied
     flips = [flips_needed(grids[k], cells, occupied, layout) for k, cells in steps]

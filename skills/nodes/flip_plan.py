@@ -19,7 +19,7 @@ from skills.motion.cartesian import straight_line
 from skills.motion.singularity_guard import violations
 from skills.nodes.cell import Cell
 from skills.nodes.flips import StandFlip, flip_pick_tcp, flip_set_down_tcp
-from skills.nodes.geometry import RestingGrid
+from skills.nodes.geometry import RestingGrid, resting_grid
 from skills.nodes.steps import at_height
 from world_model.robot.collision_scene import CubeSet
 from world_model.robot.kinematics import solution_space
@@ -30,6 +30,7 @@ STAND_CLEAR_HEIGHT = 0.10  # m above the stand's top the TCP ends after a flip
 RETRACT_MARGIN = 0.015  # m the fingertips clear the piece's far face after the retract
 LIFT_CLEARANCE = 0.08  # m the carried piece's lowest point keeps above the table pieces while tilting
 JOINT_SAMPLES = 24
+_CUBE = 0.025  # m: only for the grid's yaw, which does not depend on it
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,15 @@ def _set_scene(scene, layout, contents: FlipScene, extra: dict | None = None) ->
     """Obstacles on the table as measured (the table, stand and fixture at its height), the resting pieces,
     the assembly and `extra` pieces."""
     scene.layout = replace(layout, table_height=contents.table_z)
-    pieces = {k: CubeSet(v) for k, v in contents.table_pieces.items()}
+    pieces = {k: CubeSet(v, _grid_rotation(v)) for k, v in contents.table_pieces.items()}
     scene.set_cell_contents(dict(pieces, **(extra or {})), list(contents.assembly_cubes))
+
+
+def _grid_rotation(centres: np.ndarray) -> np.ndarray:
+    """The yaw of a resting piece's cube grid as a rotation (its cubes are turned with it)."""
+    yaw = resting_grid(centres, _CUBE, 0.0).yaw
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarray, q_now: np.ndarray,

@@ -79,7 +79,11 @@ class Recover(StatefulAction):
         plan, pieces = self.read("plan"), self.read("pieces")
         m = cell.motion
         tcp = cell.kin().fk(cell.arm.joint_positions())
-        grasp_height = plan.grasp.pick_tcp[2, 3] if plan.grasp is not None else tcp[2, 3] - 0.02
+        grasp_height = tcp[2, 3] - 0.02
+        if plan.grasp is not None:
+            # The grasp's height above what the piece rested on (the stand's top for a pick from the stand).
+            support = plan.grasp.support_z if plan.grasp.support_z is not None else cell.layout.table_height
+            grasp_height = cell.layout.table_height + plan.grasp.pick_tcp[2, 3] - support
         known = [e.cube_centres[:, :2] for e in pieces.estimates.values() if e.location is PieceLocation.ON_TABLE]
         occupied = np.concatenate(known) if known else np.zeros((0, 2))
         x, y = free_spot(cell.layout.staging, occupied, margin=0.05)

@@ -28,6 +28,10 @@ tree:
                             - PlanGrasp: {name: plan_grasp}
                             - RegraspIfSingular: {name: guard}
                             - Place: {name: place}
-                            - Verify: {name: verify}
+                            - Fallback:
+                                name: check
+                                children:
+                                  - LastTransferWasFlip: {name: flipped}
+                                  - Verify: {name: verify}
                       - Recover: {name: recover}
       - PiecesPlaced: {name: done, at_least: 1}

@@ -18,9 +18,10 @@ MISSION = Path(__file__).with_name("place_one.yaml")
 
 # fault kind -> (plan entry without 'fault', expected failure kinds, expected remedies in order)
 CASES: dict[str, tuple[dict, dict[str, int], list[str]]] = {
-    "grasp_slip": ({"when": {"event": "transport", "count": 1, "delay": 0.3}}, {"grasp/slip": 1}, ["re_perceive"]),
     "failed_grasp": ({"when": {"event": "grip", "count": 1}}, {"grasp/miss": 1}, ["re_grasp"]),
-    "camera_blackout": ({"when": {"event": "capture", "count": 1}}, {"perception/missed": 1}, ["re_perceive"]),
+    # Dark for 5 s: every view of the first look is blank, so it sees nothing and looks again.
+    "camera_blackout": ({"when": {"event": "capture", "count": 1}, "params": {"duration": 5.0}},
+                        {"perception/missed": 1}, ["re_perceive"]),
     "missed_detection": ({"when": {"event": "capture", "count": 1}}, {}, []),
     "swapped_detection": ({"when": {"event": "capture", "count": 1}}, {}, []),
     # A 1 cm / 5 deg error on the first capture: on this layout the first transfer still succeeds (measured;
@@ -47,3 +48,17 @@ def test_fault_is_recovered_and_the_piece_placed(kind):
     assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
     assert report.collisions == 0
     assert report.joint_limit_violations == 0
+
+
+@pytest.mark.parametrize("delay", [0.2, 0.25, 0.3])
+def test_grasp_slip_is_recovered_wherever_the_piece_lands(delay):
+    # Slipping at different moments of the transport drops the piece onto different faces; a face the
+    # insertion cannot use is turned on the stand (a flip), so every landing is buildable.
+    entry = {"when": {"event": "transport", "count": 1, "delay": delay}, "fault": "grasp_slip"}
+    run = build_run(MISSION, overrides={"faults": [entry]})
+    report = execute(run)
+    assert report.faults == ["grasp_slip"]
+    assert report.failure_kinds == {"grasp/slip": 1}
+    assert [r[2] for r in report.remedies] == ["re_perceive"]
+    assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
+    assert report.collisions == 0 and report.joint_limit_violations == 0

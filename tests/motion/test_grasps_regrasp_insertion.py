@@ -75,10 +75,15 @@ def test_finger_boxes_touch_but_do_not_overlap_the_contact_faces():
 def test_regrasp_plans_for_every_piece_orientation_and_start():
     for letter in PIECE_LETTERS:
         graph = class_graph(letter)
+        # Classes a piece can be set down in on the stand (V's "corner up" classes balance on one cube with the
+        # centre of mass 4.2 mm from its edge: stable on the table's margin, not on the stand's 5 mm one).
+        landing = {b for a in graph for b, _ in graph[a]}
+        if letter != "V":
+            assert landing == set(stable_classes(letter))
         for orientation in range(len(orientations(piece_by_name(letter).cells))):
             goals = target_classes(letter, orientation)
-            reachable = bool(goals & set(stable_classes(letter)))
             for start in stable_classes(letter):
+                reachable = start in goals or bool(goals & landing)
                 sequences = regrasp_sequences(letter, start, goals)
                 minimum = minimum_regrasps(letter, start, orientation)
                 assert (minimum is not None) == reachable, (letter, orientation, start)
@@ -103,7 +108,7 @@ def test_tilted_place_turns_the_piece_90_degrees_about_the_closing_axis():
             axis[place.grasp.axis] = 1.0
             np.testing.assert_allclose(turn @ axis, axis)  # the closing axis is the turn's axis
             assert abs(np.trace(turn) - 1.0) < 1e-9  # a 90 deg turn
-            assert 0.0 <= place.drop <= 0.062
+            assert place.drop <= 0.002  # released within 2 mm of the stand's top
             # The pads still hold the same faces: the TCP lies in the new cells' bounding box.
             cells = np.asarray(rest_cells(letter, place.new_rotation))
             assert np.all(np.asarray(place.place_tcp) >= cells.min(axis=0)) and np.all(

@@ -68,7 +68,7 @@ def test_direct_task_plans_without_regrasp_and_lands_in_the_target_cells():
 
 def test_regrasp_task_uses_the_graph_minimum():
     start_key = (0, 0, -1)
-    target = next(p for p in placements("V", CUBE_FIGURE) if start_key not in target_classes("V", p.orientation))
+    target = next(p for p in placements("V", CUBE_FIGURE) if minimum_regrasps("V", start_key, p.orientation) == 1)
     piece = PieceOnTable("V", rest_classes("V")[start_key][0], (0.25, 0.28), 0.3)
     task = PickPlaceTask(piece, target, (), HOME)
     plan = PLANNER.plan(task)
