@@ -5,13 +5,13 @@ The representative run is `make run`: `soma run trees/missions/assemble_cube.yam
 (about 77 s of robot time in ~10 s of wall time, so the logger's per-message cost weighs ~7x more than on the
 real-time cell). The same run is repeated without a log, with the mission's `log:` section (as shipped: no
 camera frames) and with every rate at the logger's defaults (camera frames at 1 Hz when the skills capture),
-interleaved in one process (one warm-up run first). Two measures of the cost:
+interleaved, each in a fresh interpreter as `make run` is (so first-run costs such as the logging modules'
+imports and schema parsing count). Two measures of the cost:
 
-- the logger's own CPU time: the thread CPU time spent in every entry point of the logger and of the run's
-  log feed (outermost calls only; the background flush thread counted too), plus the logging modules' import
-  time (measured in a fresh interpreter that already holds the run's modules: a run without a log never
-  imports them), as a share of the run's CPU time without a log. This is the overhead figure: on a shared
-  machine it moves little with the load.
+- the logger's own CPU time: the share of the run's CPU time spent in the logging code (imports included),
+  from a sampling profile of the logged runs (LoggerSampler, SIGPROF), over the run's CPU time without a
+  log. This is the overhead figure: it is measured inside each run, so other processes on a shared machine
+  disturb it far less than a difference of two runs.
 - the paired wall-time difference (each logged run minus the mean of its neighbouring runs without a log),
   median over the repetitions, as a cross-check that nothing outside those calls costs time; it is only as
   precise as the machine is quiet.
@@ -40,14 +40,12 @@ sys.path.insert(0, str(REPO))
 
 MISSION = REPO / "trees" / "missions" / "assemble_cube.yaml"
 SEED = 7
-IMPORT_PROBE = ("import time, trees.wiring, skills.nodes, drivers.sim, trees.runner; t = time.perf_counter(); "
-                "import logs.writer; print(time.perf_counter() - t)")
 
 
 @dataclass(frozen=True, slots=True)
 class Pass:
     """One execution of the representative run: wall and CPU seconds of `execute`, robot seconds, log bytes,
-    and the logger's own CPU seconds."""
+    and the CPU seconds spent logging (the sampled share of the CPU time)."""
 
     wall: float
     cpu: float
@@ -56,52 +54,45 @@ class Pass:
     logger_cpu: float
 
 
-class LoggerClock:
-    """Accumulates the thread CPU time spent in the logger's and the feed's entry points (outermost calls only,
-    per thread), by wrapping those methods on their classes."""
+class LoggerSampler:
+    """A statistical profiler of the run: every `interval` s of process CPU time (SIGPROF) it looks at the
+    interpreter's stack and counts the sample as logging when the innermost frame from the logging code (logs/,
+    trees/run_log.py and the mcap libraries they call) is not LoggedCamera.capture, which renders the camera
+    for the skills. No wrapper changes the calls measured; the handler's own cost falls on all code alike."""
 
-    def __init__(self) -> None:
-        import threading
+    LOGGING = ("/logs/", "/trees/run_log.py", "/mcap/", "/mcap_ros2/", "/zstandard/")
 
-        self.seconds = 0.0
-        self._depth = threading.local()
-        self._lock = threading.Lock()
+    def __init__(self, interval: float = 0.001) -> None:
+        self.interval = interval
+        self.total = 0
+        self.logging = 0
 
-    def install(self) -> None:
-        from logs.writer import RunLogger
-        from trees.run_log import RunLogFeed
+    def _sample(self, _signum: int, frame: object) -> None:
+        self.total += 1
+        f = frame
+        while f is not None:
+            name = f.f_code.co_filename  # type: ignore[attr-defined]
+            if any(part in name for part in self.LOGGING):
+                if not (name.endswith("run_log.py") and f.f_code.co_name == "capture"):  # type: ignore[attr-defined]
+                    self.logging += 1
+                return
+            f = f.f_back  # type: ignore[attr-defined]
 
-        for cls, names in ((RunLogger, ("__init__", "__exit__", "on_status_change", "on_tick", "log_tree",
-                                        "log_world", "log_placement", "log_grasp_plan", "on_fault", "on_failure",
-                                        "log_joint_state", "log_transforms", "log_robot_description",
-                                        "log_camera", "log_map", "log_console", "capture_logging", "finish",
-                                        "_flush_loop")),
-                           (RunLogFeed, ("start", "feed", "on_tick"))):
-            for name in names:
-                setattr(cls, name, self._wrap(getattr(cls, name)))
+    def __enter__(self) -> LoggerSampler:
+        import signal
 
-    def _wrap(self, fn: Callable) -> Callable:
-        import functools
+        self.total = self.logging = 0
+        signal.signal(signal.SIGPROF, self._sample)
+        signal.setitimer(signal.ITIMER_PROF, self.interval, self.interval)
+        return self
 
-        @functools.wraps(fn)
-        def timed(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
-            depth = getattr(self._depth, "n", 0)
-            if depth:
-                return fn(*args, **kwargs)
-            self._depth.n = 1
-            t0 = time.thread_time()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                spent = time.thread_time() - t0
-                self._depth.n = 0
-                with self._lock:
-                    self.seconds += spent
+    def __exit__(self, *exc: object) -> None:
+        import signal
 
-        return timed
+        signal.setitimer(signal.ITIMER_PROF, 0.0, 0.0)
+        signal.signal(signal.SIGPROF, signal.SIG_DFL)
 
 
-CLOCK = LoggerClock()
 
 
 def _timed(fn: Callable[[], object]) -> float:
@@ -118,20 +109,22 @@ def make_run_pass(log_path: Path | None, log_config: dict | None) -> Pass:
     if log_config is not None:
         overrides["log_config"] = log_config
     run = build_run(MISSION, seed=SEED, overrides=overrides)
-    CLOCK.seconds = 0.0
-    cpu0, wall0 = time.process_time(), time.perf_counter()
-    report = execute(run)
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    time.sleep(0.05)  # the flush thread ends within its period after finish(); let it add its time
+    with LoggerSampler() as sampler:
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        report = execute(run)
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     size = log_path.stat().st_size if log_path else 0
-    return Pass(wall, cpu, report.robot_time, size, CLOCK.seconds)
+    return Pass(wall, cpu, report.robot_time, size, cpu * sampler.logging / max(1, sampler.total))
 
 
-def import_seconds(repeats: int) -> float:
-    """Median seconds to import the logging modules in a fresh interpreter that holds the run's modules."""
-    out = [float(subprocess.run([sys.executable, "-c", IMPORT_PROBE], check=True, capture_output=True, text=True,
-                                cwd=REPO).stdout.strip().splitlines()[-1]) for _ in range(repeats)]
-    return statistics.median(out)
+def fresh_pass(log_path: Path | None, log_config: dict | None) -> Pass:
+    """make_run_pass in a new interpreter (as `make run` runs), through this script's --one-pass mode."""
+    import json
+
+    command = [sys.executable, str(Path(__file__).resolve()), "--one-pass", json.dumps(
+        {"log_path": str(log_path) if log_path else None, "log_config": log_config})]
+    done = subprocess.run(command, check=True, capture_output=True, text=True, cwd=REPO)
+    return Pass(**json.loads(done.stdout.strip().splitlines()[-1]))
 
 
 def paired_extra(runs: list[tuple[str, Pass]], variant: str, attr: str) -> float:
@@ -151,24 +144,20 @@ def make_run_table(repeats: int, tmp: Path) -> tuple[float, float]:
     """Run the interleaved make-run comparison, print its table; returns (overhead % at default rates, MB/min)."""
     from tqdm import tqdm
 
-    CLOCK.install()
     variants: list[tuple[str, dict | None]] = [("no log", None), ("as shipped", None), ("no log", None),
                                                ("default rates", {})]
-    plan = [("warm-up", None)] + variants * repeats + [("no log", None)]
+    plan = variants * repeats + [("no log", None)]
     runs: list[tuple[str, Pass]] = []
     for name, config in tqdm(plan, desc="make-run passes", unit="run", file=sys.stderr):
-        path = None if name in ("no log", "warm-up") else tmp / f"{name.replace(' ', '_')}.mcap"
-        result = make_run_pass(path, config)
-        if name != "warm-up":
-            runs.append((name, result))
+        path = None if name == "no log" else tmp / f"{name.replace(' ', '_')}.mcap"
+        runs.append((name, fresh_pass(path, config)))
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"] * 3
-    imports = import_seconds(3)
     base = [p for n, p in runs if n == "no log"]
     base_wall, base_cpu = statistics.median(p.wall for p in base), statistics.median(p.cpu for p in base)
     robot = {round(p.robot_time, 3) for _, p in runs}
     print(f"representative run: {MISSION.relative_to(REPO)} seed {SEED}, robot time "
-          f"{', '.join(f'{r:.1f}' for r in sorted(robot))} s; {repeats} interleaved repetitions after a warm-up; "
-          f"load average at the end {' '.join(load)}")
+          f"{', '.join(f'{r:.1f}' for r in sorted(robot))} s; {repeats} interleaved repetitions, each run in a fresh "
+          f"interpreter; load average at the end {' '.join(load)}")
     if len(robot) > 1:
         print("  (warning: the runs differ in robot time, so the pairs are not the same run)")
     print(f"{'':<22}{'wall s':>8}{'CPU s':>8}{'logger CPU s':>14}{'overhead':>10}{'paired wall':>13}{'MB/min':>8}")
@@ -176,17 +165,17 @@ def make_run_table(repeats: int, tmp: Path) -> tuple[float, float]:
     result = (0.0, 0.0)
     for variant in ("as shipped", "default rates"):
         mine = [p for n, p in runs if n == variant]
-        logger_cpu = statistics.median(p.logger_cpu for p in mine) + imports
+        logger_cpu = statistics.median(p.logger_cpu for p in mine)
         pct = 100.0 * logger_cpu / base_cpu
-        wall_pct = 100.0 * (paired_extra(runs, variant, "wall") + imports) / base_wall
+        wall_pct = 100.0 * paired_extra(runs, variant, "wall") / base_wall
         mb_min = statistics.median(p.log_bytes / 1e6 / (p.robot_time / 60.0) for p in mine)
         print(f"{'log, ' + variant:<22}{statistics.median(p.wall for p in mine):>8.2f}"
               f"{statistics.median(p.cpu for p in mine):>8.2f}{logger_cpu:>14.3f}{pct:>9.2f}%{wall_pct:>12.2f}%"
               f"{mb_min:>8.2f}")
         result = (pct, mb_min)
-    print(f"(logger CPU: median over the runs, plus {imports:.3f} s to import the logging modules; overhead = that "
-          "over the CPU time without a log; paired wall: the same import time plus the median paired wall "
-          "difference, over the wall time without a log)")
+    print("(logger CPU: the sampled share of each logged run's CPU in the logging code, imports included, median "
+          "over the runs; overhead = that over the CPU time without a log; paired wall: the median paired wall "
+          "difference over the wall time without a log)")
     return result
 
 
@@ -258,7 +247,16 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=3, help="interleaved repetitions of the make-run variants")
     parser.add_argument("--seconds", type=float, default=30.0, help="length of the real-time-paced scripted run (s)")
     parser.add_argument("--minutes", type=float, default=10.0, help="length of the long log for info/tree (min)")
+    parser.add_argument("--one-pass", metavar="JSON", help=argparse.SUPPRESS)  # internal: one fresh-process pass
     args = parser.parse_args()
+    if args.one_pass:
+        import dataclasses
+        import json
+
+        spec = json.loads(args.one_pass)
+        result = make_run_pass(Path(spec["log_path"]) if spec["log_path"] else None, spec["log_config"])
+        print(json.dumps(dataclasses.asdict(result)))
+        return 0
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         pct, mb_min = make_run_table(args.repeats, tmp)

@@ -1,10 +1,12 @@
-"""CDR encoders for the two per-tick channels (/joint_states, /tf), byte-identical to mcap-ros2-support's.
+"""CDR encoders for the three per-tick channels (/joint_states, /tf, /soma/tree/tick), byte-identical to
+mcap-ros2-support's.
 
 Kept on purpose instead of a library encoder (reviewed, session 2): measured on the make-run cube assembly,
 mcap-ros2-support's interpreting encoder costs 25 us per JointState and 150 us per 9-frame TFMessage (~2 % of
 that run's wall time), and rosbags' public `serialize_cdr` costs ~0.55 s per run to parse and generate code
 for the run's types (~5 %), either of which alone uses the whole <= 5 % logging budget.
 
+The Tick takes ~10 us with the library and ~2 us here (each microsecond per tick is ~0.03 % of that run).
 A layout (the joint names, the frame names) is fixed for a whole run, so its constant bytes (lengths, names,
 padding) are worked out once and cached; each message is then one `struct.pack` of the stamp and the numbers.
 Tests compare every byte with the library's encoder. Every other type goes through the library.
@@ -126,3 +128,19 @@ def encode_tf_message(ns: int, parents: Sequence[str], children: Sequence[str],
         args.append(blob)
         args.extend(row)
     return struct_.pack(*args)
+
+
+@functools.lru_cache(maxsize=16)
+def _tick_layout(status: str) -> tuple[struct.Struct, tuple[bytes, ...]]:
+    layout = _Layout()
+    layout.numbers("i", 4)  # stamp.sec
+    layout.numbers("I", 4)  # stamp.nanosec
+    layout.numbers("Q", 8)  # tick
+    layout.string(status)
+    return layout.finish()
+
+
+def encode_tick(ns: int, tick: int, status: str) -> bytes:
+    """soma_msgs/msg/Tick (one per root tick: the third per-tick channel)."""
+    struct_, (header, text) = _tick_layout(status)
+    return struct_.pack(header, ns // 1_000_000_000, ns % 1_000_000_000, tick, text)

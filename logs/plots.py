@@ -47,6 +47,84 @@ def leaf_activities(nodes: list[TreeNodeInfo], changes: list[StatusRecord], end_
     return sorted(out, key=lambda a: (a.start, a.node_id))
 
 
+_CONTINUE = {"Sequence": "SUCCESS", "SequenceWithMemory": "SUCCESS", "Fallback": "FAILURE"}
+
+
+def unlogged_runs(nodes: list[TreeNodeInfo], changes: list[StatusRecord], end_time: float) -> list[Activity]:
+    """The leaf runs that left no status change, inferred from the Sequences and Fallbacks around them.
+
+    The engine reports a status only when it changes, so a leaf that finishes within one tick with the same
+    result as last time (a second ChoosePlacement SUCCESS) leaves no trace of its own. Within one run of a
+    Sequence (Fallback), every child before one that did change, or all of them if the run ended SUCCESS
+    (FAILURE), returned SUCCESS (FAILURE); such a child without a change in the run ran at the time its
+    previous sibling finished. A composite inferred that way stands for its own children, by their sticky
+    status (a Sequence up to its first FAILURE, a Fallback up to its first SUCCESS)."""
+    by_id = {n.id: n for n in nodes}
+    children: dict[int, list[int]] = {}
+    for n in nodes:
+        if n.parent_id is not None:
+            children.setdefault(n.parent_id, []).append(n.id)
+    history: dict[int, list[StatusRecord]] = {}
+    for c in changes:
+        history.setdefault(c.node_id, []).append(c)
+    out: list[Activity] = []
+
+    def sticky(node_id: int, t: float) -> str:
+        status = "IDLE"
+        for c in history.get(node_id, ()):
+            if c.time > t:
+                break
+            status = c.new
+        return status
+
+    def changed(node_id: int, t0: float, t1: float) -> list[StatusRecord]:
+        return [c for c in history.get(node_id, ()) if t0 <= c.time <= t1]
+
+    def infer(node_id: int, t: float, result: str) -> None:
+        kids = children.get(node_id, [])
+        if not kids:
+            node = by_id[node_id]
+            out.append(Activity(node_id, node.path, node.type, t, t, result))
+            return
+        stop = {"Sequence": "FAILURE", "SequenceWithMemory": "FAILURE", "Fallback": "SUCCESS"}.get(
+            by_id[node_id].type)
+        for kid in kids:
+            status = sticky(kid, t)
+            if status in ("SUCCESS", "FAILURE") and not changed(kid, t, t):
+                infer(kid, t, status)
+            if status == stop:
+                break
+
+    for parent in nodes:
+        go_on = _CONTINUE.get(parent.type)
+        if go_on is None or parent.id not in children:
+            continue
+        own = history.get(parent.id, [])
+        for i, c in enumerate(own):
+            if c.new == "RUNNING" or c.old == "RUNNING":
+                if c.new != "RUNNING":
+                    continue  # the end of a run that started at an earlier change
+                t0 = c.time
+                end = next((d for d in own[i + 1:] if d.new != "RUNNING"), None)
+            else:  # a whole run within one tick: e.g. IDLE -> SUCCESS
+                t0, end = c.time, c
+            t1 = end.time if end is not None else end_time
+            result = end.new if end is not None else "RUNNING"
+            kids = children[parent.id]
+            last_changed = max((k for k in range(len(kids)) if changed(kids[k], t0, t1)), default=-1)
+            reached = len(kids) if result == go_on else last_changed + 1
+            previous = t0
+            for k in range(reached):
+                seen = changed(kids[k], t0, t1)
+                if seen:
+                    previous = seen[-1].time
+                    if seen[-1].new != go_on:
+                        break
+                else:
+                    infer(kids[k], previous, go_on)
+    return out
+
+
 def _figure(width: float, height: float):  # noqa: ANN202 - matplotlib types stay local
     import matplotlib
 
@@ -64,7 +142,9 @@ def _empty(ax, text: str) -> None:  # noqa: ANN001
 
 def plot_gantt(log: RunLog, path: Path) -> Path:
     """One row per skill type, one bar per time a leaf of that type ran, coloured by how it ended."""
-    acts = leaf_activities(log.tree_structure(), log.status_changes(), log.duration)
+    nodes, changes = log.tree_structure(), log.status_changes()
+    acts = sorted(leaf_activities(nodes, changes, log.duration) + unlogged_runs(nodes, changes, log.duration),
+                  key=lambda a: (a.start, a.node_id))
     types = list(dict.fromkeys(a.type for a in acts))
     plt, fig = _figure(11, 1.2 + 0.45 * max(1, len(types)))
     ax = fig.add_subplot(111)
@@ -133,8 +213,16 @@ def plot_placements(log: RunLog, path: Path) -> Path:
         ax_p.grid(alpha=0.3)
         q_known = [(t, d) for t, d in decisions if math.isfinite(d.q_value)]
         masks = [(t, d.mask_size) for t, d in decisions if d.mask_size > 0]
+        regrasps = [t for t, g in log.grasp_plans() if g.kind == "regrasp"]
+        if regrasps:
+            ax_p.scatter(regrasps, [0.5] * len(regrasps), marker="v", color="#333", s=30, zorder=3,
+                         label="regrasp planned")
+            ax_p.legend(loc="upper left", fontsize=7, frameon=False)
         if not q_known and not masks:
-            _empty(ax_q, "Q-values and mask sizes not recorded: the chooser did not report them")
+            # Not _empty(): clearing the x ticks of a shared axis would clear the top plot's too.
+            ax_q.text(0.5, 0.5, "Q-values and mask sizes not recorded: the chooser did not report them",
+                      ha="center", va="center", transform=ax_q.transAxes, color="#777")
+            ax_q.set_yticks([])
         else:
             for t, d in q_known:
                 alts = [q for _, q in d.candidates[1:]]

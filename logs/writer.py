@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import atexit
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -32,7 +33,7 @@ from mcap_ros2._dynamic import serialize_dynamic
 
 from logs import ros_messages as rm
 from logs import topics as tp
-from logs.fast_cdr import encode_joint_state, encode_tf_message
+from logs.fast_cdr import encode_joint_state, encode_tf_message, encode_tick
 from logs.records import FrameSet, GraspPlanRecord, PlacementDecision, Transform, TreeNodeInfo, WorldSnapshot
 from logs.schemas import ros2_type_name, schema_text
 from logs.topics import LOG_FORMAT_VERSION, OUTCOME_METADATA, RUN_METADATA
@@ -135,6 +136,7 @@ class RunLogger:
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._encoders: dict[str, Callable[[Any], bytes]] = {}
+        self._later: dict[tuple[str, Callable], Callable[[tuple], bytes]] = {}
         self._last_emit: dict[str, float] = {}
         self._last_time = self._clock_start
         self._last_world: WorldSnapshot | None = None
@@ -177,15 +179,15 @@ class RunLogger:
     def on_status_change(self, event: StatusChange) -> None:
         """A node changed status (engine observer)."""
         ns = self._ns(event.time)
-        self._write(tp.NODE_STATUS, event.time,
-                    rm.node_status(ns, event.node_id, event.path, event.old.value, event.new.value), ns)
+        self._queue(tp.NODE_STATUS, event.time, self._built_later(tp.NODE_STATUS, rm.node_status),
+                    (ns, event.node_id, event.path, event.old.value, event.new.value), ns)
 
     def on_tick(self, event: TickEvent) -> None:
         """The root was ticked (engine observer); the last root status decides the default outcome."""
         self._last_root_status = event.status.value
         if self.config.log_ticks:
             ns = self._ns(event.time)
-            self._write(tp.TICK, event.time, rm.tick(ns, event.tick, event.status.value), ns)
+            self._queue(tp.TICK, event.time, _encode_tick, (ns, event.tick, event.status.value), ns)
         else:
             self._touch(event.time)
 
@@ -262,6 +264,27 @@ class RunLogger:
             self._queue(tp.JOINT_STATES, time_s, _encode_joint_state,
                         (ns, tuple(names), _floats(positions), _floats(velocities), _floats(efforts)), ns)
             return True
+
+    def log_robot_state(self, time_s: float, names: Sequence[str], positions: Sequence[float],
+                        frames: Callable[[], FrameSet | Sequence[Transform]]) -> bool:
+        """A run's per-tick robot state in one call: the joint state (throttled to `joint_states_hz`) and the
+        frames on /tf (throttled to `tf_hz`; `frames()` is called at the next flush, only if /tf was due).
+        One lock and one queue check instead of two of each: this is the run's most frequent call."""
+        cfg, last = self.config, self._last_emit
+        with self._lock:
+            joints = cfg.joint_states_hz > 0 and time_s - last.get("joints", -math.inf) >= 0.999 / cfg.joint_states_hz
+            tf = cfg.tf_hz > 0 and time_s - last.get("tf", -math.inf) >= 0.999 / cfg.tf_hz
+            if not (joints or tf):
+                return False
+            ns = self._ns(time_s)
+            if joints:
+                last["joints"] = time_s
+                self._queue(tp.JOINT_STATES, time_s, _encode_joint_state, (ns, tuple(names), list(positions), [], []),
+                            ns, flush_check=not tf)
+            if tf:
+                last["tf"] = time_s
+                self._queue(tp.TF, time_s, _encode_frames_later, (ns, frames), ns)
+            return joints
 
     def log_transforms(self, time_s: float, transforms: FrameSet | Sequence[Transform] | Callable[[], Any],
                        static: bool = False) -> bool:
@@ -426,10 +449,19 @@ class RunLogger:
 
     def _encoder(self, topic: tp.Topic) -> Callable[[Any], bytes]:
         """The library's CDR encoder of the topic's type, built on first use."""
-        schema_name = ros2_type_name(topic.type)
-        encode = self._encoders.get(schema_name)
+        encode = self._encoders.get(topic.type)
         if encode is None:
-            encode = self._encoders[schema_name] = serialize_dynamic(schema_name, schema_text(topic.type))[schema_name]
+            schema_name = ros2_type_name(topic.type)
+            encode = self._encoders[topic.type] = serialize_dynamic(schema_name, schema_text(topic.type))[schema_name]
+        return encode
+
+    def _built_later(self, topic: tp.Topic, builder: Callable[..., dict[str, Any]]) -> Callable[[tuple], bytes]:
+        """An encoder of builder arguments: the message dict is built at the flush too, not on the caller's tick."""
+        key = (topic.name, builder)
+        encode = self._later.get(key)
+        if encode is None:
+            library = self._encoder(topic)
+            encode = self._later[key] = lambda args: library(builder(*args))
         return encode
 
     def _write(self, topic: tp.Topic, time_s: float, msg: dict[str, Any], ns: int | None = None,
@@ -458,7 +490,7 @@ class RunLogger:
             self._flush_locked(time.monotonic(), force=True)
 
     def _queue(self, topic: tp.Topic, time_s: float, encode: Callable[[Any], bytes] | None, payload: Any,
-               ns: int | None = None) -> None:
+               ns: int | None = None, flush_check: bool = True) -> None:
         """Queue a message until the next flush, as `encode(payload)` (or `payload` itself when encode is None).
 
         Batching is the point: a run interleaves the logger's few calls per tick with physics and planning, so
@@ -474,6 +506,8 @@ class RunLogger:
             self._pending.append((channel_id, self._ns(time_s) if ns is None else ns, encode, payload))
             if time_s > self._last_time:
                 self._last_time = time_s
+            if not flush_check:  # the caller queues another message at once and checks then
+                return
             now = time.monotonic()
             # Wall clock, not log time: a kill loses the last flush_period of wall time however fast the sim
             # clock runs (flushing every 0.5 s of a 7x sim clock closed 7x more, smaller chunks for nothing).
@@ -505,6 +539,10 @@ class RunLogger:
 
 def _encode_joint_state(args: tuple) -> bytes:
     return encode_joint_state(*args)
+
+
+def _encode_tick(args: tuple) -> bytes:
+    return encode_tick(*args)
 
 
 def _encode_tf(args: tuple) -> bytes:

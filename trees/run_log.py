@@ -63,10 +63,9 @@ class RunLogFeed:
         logger, robot = self.logger, world.robot
         self._world, self._joint_names = world, joint_names
         q = robot.joints.tolist()  # a copy: the frames are computed later, at the logger's next flush
-        if logger.log_joint_state(robot.time, joint_names, q):
-            frames, width = self.robot_frames, float(robot.gripper_width)
-            # A callable: the frames are computed only if the logger's /tf throttle lets the message through.
-            logger.log_transforms(robot.time, lambda: frames.frame_set(q, width))
+        frames, width = self.robot_frames, float(robot.gripper_width)
+        # A callable: the frames are computed only if the logger's /tf throttle lets the message through.
+        logger.log_robot_state(robot.time, joint_names, q, lambda: frames.frame_set(q, width))
         if not self._observing:
             self._changes(world, joint_names, robot.time)
 
@@ -104,10 +103,8 @@ class RunLogFeed:
         placed, estimates = world.assembly.placed, world.pieces.estimates
         # Estimates are replaced, never edited, on each detection: identity + location tells a change cheaply.
         # The signature holds the objects themselves, so a new estimate cannot reuse a freed one's id.
-        current = tuple(estimates.values())
-        signature = (tuple(placed), current, tuple([e.location for e in current]))
-        last = self._world_signature
-        if last is None or not all(_same_objects(a, b) for a, b in zip(signature, last, strict=True)):
+        signature = (*placed, *estimates.values(), *[e.location for e in estimates.values()])
+        if self._world_signature is None or not _same_objects(signature, self._world_signature):
             self._world_signature = signature
             logger.log_world(now, world_snapshot(world, self._tracks))
 
@@ -130,7 +127,12 @@ def decision_record(choice: Any) -> Any:
 
 def _same_objects(a: tuple, b: tuple) -> bool:
     """Whether two tuples hold the very same objects (identity, not equality: estimates hold arrays)."""
-    return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):  # noqa: B905 - same length checked above
+        if x is not y:
+            return False
+    return True
 
 
 class RobotFrames:

@@ -8,12 +8,13 @@ from hypothesis import strategies as st
 from mcap_ros2._dynamic import serialize_dynamic
 
 from logs import ros_messages as rm
-from logs.fast_cdr import encode_joint_state, encode_tf_message
+from logs.fast_cdr import encode_joint_state, encode_tf_message, encode_tick
 from logs.records import Transform
 from logs.schemas import schema_text
 
 _JS = serialize_dynamic("sensor_msgs/msg/JointState", schema_text("sensor_msgs/JointState"))[
     "sensor_msgs/msg/JointState"]
+_TICK = serialize_dynamic("soma_msgs/msg/Tick", schema_text("soma_msgs/Tick"))["soma_msgs/msg/Tick"]
 _TF = serialize_dynamic("tf2_msgs/msg/TFMessage", schema_text("tf2_msgs/TFMessage"))["tf2_msgs/msg/TFMessage"]
 
 names = st.text(st.characters(codec="utf-8", exclude_characters="\0"), max_size=12)
@@ -37,3 +38,8 @@ def test_tf_message_bytes_match_the_library(ns: int, frames: list[tuple]) -> Non
     msg = rm.tf_message(ns, [Transform(p, c, t, r) for p, c, t, r in frames])
     encoded = encode_tf_message(ns, [p for p, *_ in frames], [c for _, c, *_ in frames], [(*t, *r) for *_, t, r in frames])
     assert encoded == _TF(msg)
+
+
+@given(stamps, st.integers(0, 2**64 - 1), names)
+def test_tick_bytes_match_the_library(ns: int, tick: int, status: str) -> None:
+    assert encode_tick(ns, tick, status) == _TICK(rm.tick(ns, tick, status))

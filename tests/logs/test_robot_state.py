@@ -1,0 +1,34 @@
+"""The per-tick robot state call: joint states and /tf throttled to their own rates, the frames computed only
+for the /tf messages written, and the batch queue preserving message order and content."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from logs.reader import open_log
+from logs.records import FrameSet
+from logs.writer import open_run_log
+
+
+def test_robot_state_throttles_each_channel_and_computes_only_written_frames(tmp_path: Path) -> None:
+    path = tmp_path / "state.mcap"
+    computed: list[float] = []
+
+    def frames_at(t: float):  # noqa: ANN202
+        def make() -> FrameSet:
+            computed.append(t)
+            return FrameSet(("base_link",), ("link_1",), [(t, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)])
+        return make
+
+    with open_run_log(path, "state", {"joint_states_hz": 50, "tf_hz": 20}) as log:
+        for k in range(201):  # 2 s at 100 Hz
+            t = k * 0.01
+            log.log_robot_state(t, ("joint_1",), [t], frames_at(t))
+    with open_log(path) as run:
+        _names, times, rows = run.joint_states()
+        tf = [(d.time, d.msg.transforms[0].transform.translation.x) for d in run.messages("/tf")]
+    assert len(times) == 101 and rows[-1] == [pytest.approx(2.0)]  # 50 Hz
+    assert len(tf) == 41 and all(x == pytest.approx(t) for t, x in tf)  # 20 Hz, the frames of their own time
+    assert computed == pytest.approx([t for t, _ in tf])  # no frames computed for a /tf not written
