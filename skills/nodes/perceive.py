@@ -30,6 +30,7 @@ from world_model.state import PieceLocation
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 # Azimuths (deg) of the oblique staging views: from the robot's side and from the far side, both reachable.
 OBLIQUE_AZIMUTHS = (260.0, 140.0)
+VERIFY_AZIMUTHS = (210.0,)  # the oblique view of the assembly, from the robot's side
 
 
 class _Look(StatefulAction):
@@ -186,6 +187,7 @@ class Verify(_Look):
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("tolerance", float, 0.006, unit="m", doc="largest cube-centre error accepted"),
+        Param("oblique", bool, True, doc="add an oblique view of the assembly to the top view"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, MAP_IO, FAILURES_IO)
 
@@ -193,6 +195,19 @@ class Verify(_Look):
         cell = cell_of(self)
         centre = cell.layout.cell_center((1, 1, 0))
         return centre[0], centre[1]
+
+    def next_target(self) -> tuple[tuple[float, float] | np.ndarray, bool] | None:
+        """One oblique view after the top view: from above, a piece shows mostly its top faces, and a fit to
+        planes slides sideways (4-6 mm against the truth on cube seed 7); side faces pin it."""
+        from skills.perception.viewpoints import inspection_poses
+
+        if len(self._targets) > 1 or not self.params["oblique"]:
+            return None
+        layout = cell_of(self).layout
+        table_z = self.read("map").table_z
+        centre = np.array(layout.cell_center((1, 1, 0)))
+        centre[2] = (layout.table_height if table_z is None else table_z) + layout.cube_size
+        return inspection_poses(centre, 1, 0.45, 35.0, azimuths=VERIFY_AZIMUTHS, top_offsets=())[0], True
 
     def after_capture(self, views) -> Status:
         cell, assembly = cell_of(self), self.read("assembly")
