@@ -8,7 +8,7 @@ include: lib/assembly.yaml
 
 driver:
   backend: sim
-  seed: 7  # a layout top-down transfers can build; most random layouts need a regrasp (skills/README.md)
+  seed: 7  # any random layout builds (pieces on the wrong face are flipped on the regrasp stand)
   randomize: true
   # camera: the perception pipeline; ground_truth: the TEST-ONLY oracle of trees/wiring.py
   perception: ground_truth
