@@ -4,7 +4,8 @@ evaluated greedily at level 3; mean and worst over seeds, with Wilson intervals 
 Arms, each adding one thing to the previous: plain DQN without the mask (illegal actions end the episode
 with the `invalid` penalty), + legal-action mask, + curriculum, then the head compared (flat -> the
 paper's split Q_ori + Q_pos -> our cells head -> the afterstate network); the cells head and the
-afterstate network also with exact-planner demonstrations (DQfD). Arms without demonstrations are the
+afterstate network also with exact-planner demonstrations (DQfD; the cells head also with the
+consistent agent-mode demonstrator). Arms without demonstrations are the
 pure-RL results. Every arm uses the gravity-symmetry replay augmentation of FAST_PRESET.
 """
 
@@ -30,6 +31,7 @@ ARMS: dict[str, DQNConfig] = {
     "split-head": replace(_BASE, head="split"),
     "cells-head": replace(_BASE, head="cells"),
     "cells+demos": replace(_BASE, head="cells", demo_episodes=2000),
+    "cells+consistent-demos": replace(_BASE, head="cells", demo_episodes=2000, demonstrator="consistent"),
     "afterstate": replace(AFTERSTATE_PRESET, demo_episodes=0),
     "afterstate+demos": replace(AFTERSTATE_PRESET, demo_episodes=2000),
 }
@@ -56,10 +58,19 @@ def run_ablation(order: str, arms: list[str], minutes: float, seeds: int, episod
                 return policy.decide(occ, rem, cur, legal if masked else everything)
 
             rates.append(evaluate(decide, order, 3, episodes, EVAL_SEED).success_rate)
-            rows.append({"arm": arm, "seed": seed, "success": rates[-1], "env_steps": result.env_steps,
-                         "episodes": result.episodes, "wall_s": result.wall_s})
-        print(f"{arm:18s} mean {100 * np.mean(rates):5.1f}%  worst {100 * np.min(rates):5.1f}%  "
-              f"({seeds} seed(s), {minutes:g} min each, {episodes} greedy L3 episodes, order={order})")
+            row = {"arm": arm, "seed": seed, "success": rates[-1], "env_steps": result.env_steps,
+                   "updates": result.updates, "episodes": result.episodes, "wall_s": result.wall_s}
+            if order == "agent":  # agent mode must also solve L1 and L2
+                for level in (1, 2):
+                    row[f"success_L{level}"] = evaluate(decide, order, level, episodes, EVAL_SEED).success_rate
+            rows.append(row)
+        lower = ""
+        if order == "agent":
+            mine = rows[-seeds:]
+            lower = "".join(f"  L{k} mean {100 * np.mean([r[f'success_L{k}'] for r in mine]):5.1f}%" for k in (1, 2))
+        print(f"{arm:22s} L3 mean {100 * np.mean(rates):5.1f}%  worst {100 * np.min(rates):5.1f}%{lower}  "
+              f"({seeds} seed(s), {minutes:g} min each, {episodes} greedy episodes per level, order={order}, "
+              f"{int(np.mean([r['updates'] for r in rows[-seeds:]]))} updates)", flush=True)
     Path(out).mkdir(parents=True, exist_ok=True)
     (Path(out) / "ablation.json").write_text(json.dumps(rows, indent=2))
     return rows

@@ -48,6 +48,7 @@ class DQNConfig:
     demo_margin: float = 0.8
     demo_loss_weight: float = 1.0
     demo_margin_rows: int = 0            # > 0: the margin loss uses at most this many demo rows per batch
+    demonstrator: str = "random"         # agent mode: "random" or "consistent" (demonstrations.py)
     curriculum: bool = True
     promote_threshold: float = 0.9
     promote_window: int = 200

@@ -49,16 +49,21 @@ class ExpectimaxTable:
         return int(actions[int(np.argmax(after))])
 
 
-def _cache_path(cache: Path | None, mask: MaskConfig) -> Path:
+def _cache_path(cache: Path | None, mask: MaskConfig, kind: str = "expectimax") -> Path:
     tag = hashlib.sha1(f"{CACHE_VERSION}-{mask.vertical_access}-{mask.supported}".encode()).hexdigest()[:10]
     if cache is not None:
         return Path(cache)
     root = Path(os.environ.get("SOMA_CACHE", Path.home() / ".cache" / "soma-bt"))
-    return root / f"expectimax_{tag}.npz"
+    return root / f"{kind}_{tag}.npz"
 
 
-def solve_expectimax(mask: MaskConfig = PAPER_MASK) -> ExpectimaxTable:
-    """Compute the table from scratch (about 5 M vectorised edges)."""
+def solve_expectimax(mask: MaskConfig = PAPER_MASK, chooser: bool = False) -> ExpectimaxTable:
+    """Compute the table from scratch (about 5 M vectorised edges).
+
+    chooser=False: the next piece is uniformly random (the random-order optimum W); chooser=True: the
+    agent also picks the piece, so the value is max instead of mean over pieces, i.e. 1 exactly when an
+    executable completion exists (agent mode's exact planner).
+    """
     if mask.graspable or mask.completable:
         raise ValueError("the expectimax supports the vertical-access and support predicates only")
     t = action_tables()
@@ -80,7 +85,8 @@ def solve_expectimax(mask: MaskConfig = PAPER_MASK) -> ExpectimaxTable:
     sizes = np.array([bin(s).count("1") for s in subsets])
     for placed in range(6, -1, -1):
         level = subsets[sizes == placed]
-        total = {}
+        total: dict[int, float] = {}
+        top: dict[int, np.ndarray] = {}
         for s in level:
             parent = index_sub[s]
             for p in range(7):
@@ -97,9 +103,10 @@ def solve_expectimax(mask: MaskConfig = PAPER_MASK) -> ExpectimaxTable:
                 best[parent] = 0.0
                 np.maximum.at(best, parent, child_value)
                 total[s] = total.get(s, 0.0) + best[parent]
+                top[s] = np.maximum(top.get(s, 0.0), best[parent])
         for s in level:
             parent = index_sub[s]
-            values[parent] = total[s] / (7 - placed)
+            values[parent] = top[s] if chooser else total[s] / (7 - placed)
     return ExpectimaxTable(keys, values)
 
 
@@ -112,6 +119,20 @@ def expectimax_table(cache: Path | None = None, mask: MaskConfig = PAPER_MASK) -
             if int(data["version"]) == CACHE_VERSION:
                 return ExpectimaxTable(data["keys"], data["values"])
     table = solve_expectimax(mask)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, keys=table.keys, values=table.values, version=CACHE_VERSION)
+    return table
+
+
+@cache
+def agent_completion_table(mask: MaskConfig = PAPER_MASK) -> ExpectimaxTable:
+    """1 for the states an executable completion exists from (agent mode), cached like the expectimax."""
+    path = _cache_path(None, mask, "agent_completion")
+    if path.is_file():
+        with np.load(path) as data:
+            if int(data["version"]) == CACHE_VERSION:
+                return ExpectimaxTable(data["keys"], data["values"])
+    table = solve_expectimax(mask, chooser=True)
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(path, keys=table.keys, values=table.values, version=CACHE_VERSION)
     return table

@@ -81,7 +81,8 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
     agent = MaskedDQN(cfg, settings.mask, seed=settings.seed)
     replay = PrioritizedReplay(cfg.buffer_size, REPLAY_COLUMNS, alpha=cfg.per_alpha, seed=settings.seed)
     if cfg.demo_episodes > 0:
-        demos = demonstration_transitions(settings.order, cfg.demo_episodes, rng, settings.mask, settings.reward)
+        demos = demonstration_transitions(settings.order, cfg.demo_episodes, rng, settings.mask, settings.reward,
+                                          demonstrator=cfg.demonstrator)
         replay.add(as_demo=True, **demos)
     curriculum = Curriculum(level=1 if cfg.curriculum else 3, threshold=cfg.promote_threshold,
                             window=cfg.promote_window)

@@ -31,6 +31,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="hidden layer widths, comma-separated (e.g. 256,128; default: the preset's)")
     train.add_argument("--dueling", choices=("on", "off"), help="dueling value stream (default: the preset's)")
     train.add_argument("--demos", type=int, default=None, help="exact-planner demonstration episodes (DQfD)")
+    train.add_argument("--demonstrator", choices=("random", "consistent"), default=None,
+                       help="agent mode: random solutions in random orders, or the exact planner's one move per "
+                            "state (consistent) from random partial builds (default: random)")
     train.add_argument("--demo-loss-weight", type=float, default=None,
                        help="weight of the DQfD large-margin loss on demonstrations (0: demonstrations are "
                             "replayed transitions only; default: the preset's)")
@@ -121,6 +124,8 @@ def _train(args: argparse.Namespace) -> int:
         if args.demos < 0:
             return _fail(f"--demos must be >= 0, got {args.demos}")
         changes["demo_episodes"] = args.demos
+    if args.demonstrator is not None:
+        changes["demonstrator"] = args.demonstrator
     if args.demo_loss_weight is not None:
         if args.demo_loss_weight < 0:
             return _fail(f"--demo-loss-weight must be >= 0, got {args.demo_loss_weight}")
