@@ -117,13 +117,23 @@ def make_run_pass(log_path: Path | None, log_config: dict | None) -> Pass:
     return Pass(wall, cpu, report.robot_time, size, cpu * sampler.logging / max(1, sampler.total))
 
 
-def fresh_pass(log_path: Path | None, log_config: dict | None) -> Pass:
-    """make_run_pass in a new interpreter (as `make run` runs), through this script's --one-pass mode."""
+def snapshot_sources(tmp: Path) -> Path:
+    """A copy of the source tree: every pass runs the same code while others keep editing the checkout."""
+    import shutil
+
+    target = tmp / "src"
+    shutil.copytree(REPO, target, ignore=shutil.ignore_patterns(".venv", ".git", "runs", "__pycache__", "*.mcap",
+                                                                 "*.egg-info", ".hypothesis", ".pytest_cache"))
+    return target
+
+
+def fresh_pass(sources: Path, log_path: Path | None, log_config: dict | None) -> Pass:
+    """make_run_pass in a new interpreter (as `make run` runs) on the copied sources, through --one-pass."""
     import json
 
-    command = [sys.executable, str(Path(__file__).resolve()), "--one-pass", json.dumps(
+    command = [sys.executable, str(sources / "benchmarks" / "logs.py"), "--one-pass", json.dumps(
         {"log_path": str(log_path) if log_path else None, "log_config": log_config})]
-    done = subprocess.run(command, check=True, capture_output=True, text=True, cwd=REPO)
+    done = subprocess.run(command, check=True, capture_output=True, text=True, cwd=sources)
     return Pass(**json.loads(done.stdout.strip().splitlines()[-1]))
 
 
@@ -148,9 +158,10 @@ def make_run_table(repeats: int, tmp: Path) -> tuple[float, float]:
                                                ("default rates", {})]
     plan = variants * repeats + [("no log", None)]
     runs: list[tuple[str, Pass]] = []
+    sources = snapshot_sources(tmp)
     for name, config in tqdm(plan, desc="make-run passes", unit="run", file=sys.stderr):
         path = None if name == "no log" else tmp / f"{name.replace(' ', '_')}.mcap"
-        runs.append((name, fresh_pass(path, config)))
+        runs.append((name, fresh_pass(sources, path, config)))
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else ["?"] * 3
     base = [p for n, p in runs if n == "no log"]
     base_wall, base_cpu = statistics.median(p.wall for p in base), statistics.median(p.cpu for p in base)
@@ -254,6 +265,10 @@ def main() -> int:
         import json
 
         spec = json.loads(args.one_pass)
+        import trees.wiring
+
+        if not Path(trees.wiring.__file__).resolve().is_relative_to(REPO):  # the copy, not the checkout
+            raise SystemExit(f"--one-pass imported {trees.wiring.__file__}, not the sources under {REPO}")
         result = make_run_pass(Path(spec["log_path"]) if spec["log_path"] else None, spec["log_config"])
         print(json.dumps(dataclasses.asdict(result)))
         return 0

@@ -176,9 +176,64 @@ class RunLog:
         topic_list = [topics] if isinstance(topics, str) else (list(topics) if topics is not None else None)
         start_ns = self._ns(start) if start is not None else None
         end_ns = self._ns(end) + 1 if end is not None else None
+        if topic_list is not None and self._indexed:
+            yield from self._by_message_index(set(topic_list), start_ns, end_ns, reverse)
+            return
         for _schema, channel, message, decoded in self._reader.iter_decoded_messages(
                 topics=topic_list, starting_at=start_ns, ending_before=end_ns, reverse=reverse):
             yield Decoded(channel.topic, self.seconds(message.log_time), decoded)
+
+    @property
+    def _indexed(self) -> bool:
+        """Whether every chunk has message indexes (our files and rosbag2's do; then queries use them)."""
+        chunks = self.summary.chunk_indexes
+        return bool(chunks) and all(c.message_index_offsets for c in chunks if c.message_end_time)
+
+    def _by_message_index(self, topics: set[str], start_ns: int | None, end_ns: int | None,
+                          reverse: bool) -> Iterator[Decoded]:
+        """The messages of a few channels through each chunk's message index: only their records are parsed.
+
+        mcap's reader parses every record of every chunk it opens and filters afterwards; a status query on a
+        long log then parses all the joint states and frames around it (0.4 s for a 10-minute log, measured),
+        where the index says exactly where the few status records lie."""
+        from mcap.data_stream import ReadDataStream
+        from mcap.records import Chunk, Message, MessageIndex
+        from mcap.stream_reader import get_chunk_data_stream
+
+        summary = self.summary
+        channels = {cid: ch for cid, ch in summary.channels.items() if ch.topic in topics}
+        found: list[tuple[int, int, int, Message]] = []
+        for chunk_index in summary.chunk_indexes:
+            if start_ns is not None and chunk_index.message_end_time < start_ns:
+                continue
+            if end_ns is not None and chunk_index.message_start_time >= end_ns:
+                continue
+            entries: list[tuple[int, int]] = []
+            for cid in channels:
+                offset = chunk_index.message_index_offsets.get(cid)
+                if offset is None:
+                    continue
+                self._stream.seek(offset + 1 + 8)  # past the record's opcode and length
+                entries += [(t, o) for t, o in MessageIndex.read(ReadDataStream(self._stream)).records
+                            if (start_ns is None or t >= start_ns) and (end_ns is None or t < end_ns)]
+            if not entries:
+                continue
+            self._stream.seek(chunk_index.chunk_start_offset + 1 + 8)
+            records, _ = get_chunk_data_stream(Chunk.read(ReadDataStream(self._stream)))
+            for log_time, offset in sorted(entries, key=lambda e: e[1]):  # one forward pass through the chunk
+                records.read(offset - records.count)
+                records.read1()  # opcode
+                message = Message.read(records, records.read8())
+                found.append((log_time, chunk_index.chunk_start_offset, offset, message))
+        found.sort(key=lambda item: item[:3], reverse=reverse)
+        decoders: dict[int, Any] = {}
+        for log_time, _chunk, _offset, message in found:
+            decode = decoders.get(message.channel_id)
+            if decode is None:
+                channel = channels[message.channel_id]
+                decode = decoders[message.channel_id] = DecoderFactory().decoder_for(
+                    channel.message_encoding, summary.schemas.get(channel.schema_id))
+            yield Decoded(channels[message.channel_id].topic, self.seconds(log_time), decode(message.data))
 
     # ---- typed queries ------------------------------------------------------------------------------
 

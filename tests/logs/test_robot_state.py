@@ -32,3 +32,18 @@ def test_robot_state_throttles_each_channel_and_computes_only_written_frames(tmp
     assert len(times) == 101 and rows[-1] == [pytest.approx(2.0)]  # 50 Hz
     assert len(tf) == 41 and all(x == pytest.approx(t) for t, x in tf)  # 20 Hz, the frames of their own time
     assert computed == pytest.approx([t for t, _ in tf])  # no frames computed for a /tf not written
+
+
+def test_queue_is_written_when_it_grows_past_its_bound_whatever_the_period(tmp_path: Path) -> None:
+    from logs.writer import MAX_PENDING
+
+    path = tmp_path / "bound.mcap"
+    log = open_run_log(path, "bound", {"flush_period": 1000.0})
+    start = path.stat().st_size
+    for k in range(MAX_PENDING + 10):
+        log.log_console("INFO", f"line {k}", time_s=k * 1e-3)
+    grown = path.stat().st_size
+    log.finish()
+    assert grown > start + 10_000  # written (compressed) before the period ran out
+    with open_log(path) as run:
+        assert run.count("/rosout") == MAX_PENDING + 10

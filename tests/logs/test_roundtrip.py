@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
@@ -143,3 +145,21 @@ def test_assembly_markers_one_cube_per_placed_cell(tmp_path: Path) -> None:
     assert {m.text for m in cubes} == {"V", "L"}
     v = [m for m in cubes if m.text == "V"]
     assert v[0].color.r == pytest.approx(0.9) and v[0].scale.x == pytest.approx(0.0245)
+
+
+@settings(max_examples=25)
+@given(st.sets(st.sampled_from(["/soma/tree/status", "/soma/world", "/soma/failure", "/joint_states", "/rosout",
+                                "/camera/color/camera_info"]), min_size=1),
+       st.floats(0.0, 30.0), st.floats(0.0, 30.0), st.booleans())
+def test_indexed_queries_match_the_mcap_reader(sample_log: Path, topics: set[str], a: float, b: float,
+                                               reverse: bool) -> None:
+    start, end = min(a, b), max(a, b)
+    with open_log(sample_log) as log:
+        assert log._indexed  # our files have message indexes, so the queries use them
+        fast = [(d.topic, d.time, bytes(str(d.msg), "utf-8")) for d in log.messages(topics, start, end, reverse)]
+        slow = [(ch.topic, log.seconds(m.log_time), bytes(str(msg), "utf-8"))
+                for _s, ch, m, msg in log._reader.iter_decoded_messages(
+                    topics=sorted(topics), starting_at=log._ns(start), ending_before=log._ns(end) + 1,
+                    reverse=reverse)]
+    key = (lambda r: (r[1], r[0])) if not reverse else (lambda r: (-r[1], r[0]))
+    assert sorted(fast, key=key) == sorted(slow, key=key) and [r[1] for r in fast] == [r[1] for r in slow]
