@@ -222,11 +222,13 @@ class Harness:
         lifted[2, 3] = self.travel_z
         return lifted
 
-    def pick(self, letter: str) -> tuple[bool, np.ndarray]:
-        """Grasp a piece and lift it to the travel height; returns (holding, pose of the piece in the TCP frame)."""
+    def pick(self, letter: str, grasp: TopGrasp | None = None) -> tuple[bool, np.ndarray]:
+        """Grasp a piece (with `grasp`, else the best one planned now) and lift it to the travel height; returns
+        (holding, pose of the piece in the TCP frame)."""
         gt = self.sim.ground_truth()
         s = gt.domain.pieces[letter].cube_size
-        grasp = plan_top_grasp(letter, gt.piece_poses[letter], s, other_cubes(gt, letter))
+        if grasp is None:
+            grasp = plan_top_grasp(letter, gt.piece_poses[letter], s, other_cubes(gt, letter))
         self.gripper.open(min(grasp.width + 2 * FINGER_CLEARANCE, RG2.stroke_max))
         if not self.move_to(self.at_travel_height(grasp.tcp)):
             return False, np.eye(4)
@@ -264,18 +266,48 @@ class Harness:
         return dist < POSITION_TOLERANCE and angle < ANGLE_TOLERANCE
 
 
-def target_pose(start: np.ndarray, yaw: float, cube_size: float, letter: str) -> np.ndarray:
-    """Where a piece goes: its staging pose moved to the other side of the table (y -> y - 0.62 m) and turned
-    by `yaw` about its cube centroid."""
+# Targets: the staging layout mirrored to the other side of the table (y - 0.62 m). The regrasp stand stands in
+# the middle of that region, so every target is checked against the static obstacles with the gripper as it
+# will arrive there (the planned grasp carried over), and moved a little when it is not clear.
+TARGET_SHIFT = (0.0, -0.62)
+# Per piece, if its target is not clear: extra shifts (m) tried in order, each with a few random turns.
+FALLBACK_SHIFTS = tuple((dx, dy) for dy in (0.0, -0.03, 0.03) for dx in (0.0, -0.03, 0.03, -0.06, 0.06, -0.09, 0.09))
+OBSTACLE_MARGIN = 0.008  # m between the gripper (housing, open fingers) or a cube and an obstacle
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A static box on the table the harness keeps the gripper and the pieces away from (axis-aligned)."""
+
+    centre: np.ndarray  # xy
+    half: np.ndarray  # xy half sizes
+    top: float  # z of its top face
+
+
+def static_obstacles(backend: SimBackend) -> list[Obstacle]:
+    """The collidable static boxes of the scene (regrasp stand, fixture walls), read from the model."""
+    m, d = backend.world.model, backend.world.data
+    found = []
+    for g in range(m.ngeom):
+        if m.geom_bodyid[g] == 0 and m.geom_type[g] == 6 and m.geom_contype[g]:  # 6: mjGEOM_BOX
+            found.append(Obstacle(d.geom_xpos[g][:2].copy(), m.geom_size[g][:2].copy(),
+                                  float(d.geom_xpos[g][2] + m.geom_size[g][2])))
+    return found
+
+
+def target_pose(start: np.ndarray, yaw: float, cube_size: float, letter: str,
+                shift: tuple[float, float] = TARGET_SHIFT) -> np.ndarray:
+    """Where a piece goes: its staging pose moved by `shift` (m in x, y) and turned by `yaw` about its cube
+    centroid."""
     cells = np.array(piece_by_name(letter).cells, dtype=float) * cube_size
     centroid = start[:3, :3] @ cells.mean(axis=0) + start[:3, 3]
     turn = np.eye(4)
     turn[:3, :3] = Rotation.from_euler("z", yaw).as_matrix()
     to_centroid = np.eye(4)
     to_centroid[:3, 3] = centroid
-    shift = np.eye(4)
-    shift[1, 3] = -0.62
-    return shift @ to_centroid @ turn @ np.linalg.inv(to_centroid) @ start
+    moved = np.eye(4)
+    moved[:2, 3] = shift
+    return moved @ to_centroid @ turn @ np.linalg.inv(to_centroid) @ start
 
 
 def _cubes(letter: str, pose: np.ndarray, cube_size: float) -> np.ndarray:
@@ -283,21 +315,74 @@ def _cubes(letter: str, pose: np.ndarray, cube_size: float) -> np.ndarray:
     return cells @ pose[:3, :3].T + pose[:3, 3]
 
 
-def episode_targets(gt, rng: np.random.Generator, max_turn: float = np.deg2rad(20.0)) -> dict[str, np.ndarray]:
-    """A target pose per piece, turned by a random yaw that keeps it clear of the other targets."""
+def gripper_parts(tcp: np.ndarray, width: float) -> list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray], tuple, float]]:
+    """Footprints of the open fingers and the housing at a TCP pose: (xy centre, unit axes, half sizes, bottom z)."""
+    x = tcp[:2, 0] / np.linalg.norm(tcp[:2, 0])
+    y = np.array([-x[1], x[0]])
+    thickness, finger_width, _ = RG2.finger_size
+    parts = [(tcp[:2, 3] + side * (width / 2 + FINGER_CLEARANCE + thickness / 2) * x, (x, y),
+              (thickness / 2, finger_width / 2), -np.inf) for side in (-1.0, 1.0)]
+    parts.append((tcp[:2, 3], (x, y), (RG2.body_size[0] / 2, RG2.body_size[1] / 2), tcp[2, 3] + HOUSING_BELOW_TCP))
+    return parts
+
+
+def place_is_clear(letter: str, target: np.ndarray, cube_size: float, grasp: TopGrasp | None, start: np.ndarray,
+                   obstacles: list[Obstacle]) -> bool:
+    """Whether the piece at `target`, and the gripper placing it with `grasp` (planned at `start`), keep
+    OBSTACLE_MARGIN from every obstacle."""
+    axes = (np.array([1.0, 0.0]), np.array([0.0, 1.0]))
+    m = OBSTACLE_MARGIN
+    parts = [(c[:2], axes, (cube_size / 2, cube_size / 2), -np.inf) for c in _cubes(letter, target, cube_size)]
+    if grasp is not None:
+        tcp = target @ np.linalg.inv(start) @ grasp.tcp
+        tcp[2, 3] += PLACE_CLEARANCE
+        parts += gripper_parts(tcp, grasp.width)
+    for ob in obstacles:
+        for centre, part_axes, half, bottom in parts:
+            if ob.top > bottom and _rectangles_overlap(centre, part_axes, (half[0] + m, half[1] + m),
+                                                       ob.centre, axes, tuple(ob.half)):
+                return False
+    return True
+
+
+def episode_targets(gt, rng: np.random.Generator, max_turn: float = np.deg2rad(20.0),
+                    obstacles: list[Obstacle] = (), grasps: dict[str, TopGrasp] | None = None) -> dict[str, np.ndarray]:
+    """A target pose per piece, turned by a random yaw, clear of the other targets and, with the gripper as
+    `grasps` will bring it, of the `obstacles`; a piece whose place is not clear is moved a little
+    (FALLBACK_SHIFTS)."""
     targets: dict[str, np.ndarray] = {}
     for letter in PIECE_LETTERS:
         s = gt.domain.pieces[letter].cube_size
-        for attempt in range(20):
-            yaw = float(rng.uniform(-max_turn, max_turn)) if attempt < 19 else 0.0
-            pose = target_pose(gt.piece_poses[letter], yaw, s, letter)
-            cubes = _cubes(letter, pose, s)
-            clear = all(np.min(np.linalg.norm(cubes[:, None, :2] - _cubes(k, t, s)[None, :, :2], axis=2))
-                        > s * np.sqrt(2) + 0.006 for k, t in targets.items())
-            if clear:
+        start = gt.piece_poses[letter]
+        grasp = (grasps or {}).get(letter)
+        chosen = None
+        for k, (dx, dy) in enumerate(FALLBACK_SHIFTS):
+            shift = (TARGET_SHIFT[0] + dx, TARGET_SHIFT[1] + dy)
+            for attempt in range(20 if k == 0 else 6):
+                yaw = float(rng.uniform(-max_turn, max_turn)) if attempt < 19 else 0.0
+                pose = target_pose(start, yaw, s, letter, shift)
+                cubes = _cubes(letter, pose, s)
+                clear = all(np.min(np.linalg.norm(cubes[:, None, :2] - _cubes(j, t, s)[None, :, :2], axis=2))
+                            > s * np.sqrt(2) + 0.006 for j, t in targets.items())
+                if clear and place_is_clear(letter, pose, s, grasp, start, list(obstacles)):
+                    chosen = pose
+                    break
+            if chosen is not None:
                 break
-        targets[letter] = pose
+        targets[letter] = chosen if chosen is not None else target_pose(start, 0.0, s, letter)
     return targets
+
+
+def episode_grasps(gt) -> dict[str, TopGrasp]:
+    """The grasp each piece will be picked with, planned on the episode's initial layout (pieces without a
+    top-down grasp are left out: their pick fails)."""
+    grasps = {}
+    for k in PIECE_LETTERS:
+        try:
+            grasps[k] = plan_top_grasp(k, gt.piece_poses[k], gt.domain.pieces[k].cube_size, other_cubes(gt, k))
+        except RuntimeError:
+            continue
+    return grasps
 
 
 def pick_place_episode(seed: int) -> tuple[int, int, Counter]:
@@ -306,13 +391,15 @@ def pick_place_episode(seed: int) -> tuple[int, int, Counter]:
     Returns (pieces placed within tolerance, 7, why the others failed)."""
     sim = make_sim(seed)
     harness = Harness(sim)
-    targets = episode_targets(sim.ground_truth(), np.random.default_rng([seed, 7]))
+    gt = sim.ground_truth()
+    grasps = episode_grasps(gt)
+    targets = episode_targets(gt, np.random.default_rng([seed, 7]), obstacles=static_obstacles(sim), grasps=grasps)
     placed = 0
     failures: Counter = Counter()
     for letter in PIECE_LETTERS:
         target = targets[letter]
         try:
-            holding, in_tool = harness.pick(letter)
+            holding, in_tool = harness.pick(letter, grasps.get(letter))
             if not holding:
                 failures["not held after the grip"] += 1
                 harness.gripper.open()
@@ -340,7 +427,8 @@ def slip_episode(seed: int) -> bool:
     faulty = inject(sim, plan, seed=seed)
     harness = Harness(sim, arm=faulty.arm, gripper=faulty.gripper)
     letter = PIECE_LETTERS[seed % len(PIECE_LETTERS)]
-    target = episode_targets(sim.ground_truth(), np.random.default_rng([seed, 7]))[letter]
+    target = episode_targets(sim.ground_truth(), np.random.default_rng([seed, 7]),
+                             obstacles=static_obstacles(sim))[letter]
     harness.pick(letter)
     harness.move_to(top_down_pose(harness.at_travel_height(target)[:3, 3], 0.0))
     harness.wait(lambda: sim.ground_truth().piece_speeds[letter] < 0.005, 1.0)
