@@ -37,6 +37,19 @@ def flip_scene(pieces, assembly, layout, letter: str, table_z: float) -> FlipSce
     return FlipScene(others, np.array(cubes).reshape(-1, 3), table_z)
 
 
+def stand_occupant(pieces, assembly, layout, letter: str) -> str | None:
+    """A piece other than `letter`, not placed, whose last known cubes lie over the regrasp stand."""
+    stand = layout.regrasp_stand
+    half = np.asarray(stand.size) / 2 + 0.005
+    for other, estimate in sorted(pieces.estimates.items()):
+        if other == letter or other in assembly.placed_letters or estimate.location is PieceLocation.IN_GRIPPER:
+            continue
+        xy = np.asarray(estimate.cube_centres)[:, :2] - np.asarray(stand.center)
+        if np.any(np.all(np.abs(xy) <= half, axis=1)):
+            return other
+    return None
+
+
 @register_node
 class PlanGrasp(SyncAction):
     """Plans how world.plan.placement's piece gets there: the top-down transfer when its rest allows, else the
@@ -104,6 +117,12 @@ class PlanGrasp(SyncAction):
         """The first flip of the first chain the arm can execute."""
         choice, pieces, assembly = plan.placement, self.read("pieces"), self.read("assembly")
         estimate = pieces.estimates[choice.letter]
+        occupant = stand_occupant(pieces, assembly, cell.layout, choice.letter)
+        if occupant is not None:
+            # Another piece is (or was last seen) on the stand: look again, the chooser then moves it first.
+            report(self, "blocked", f"the regrasp stand holds {occupant}: {choice.letter} cannot be flipped now",
+                   choice.letter)
+            return FAILURE
         scene = flip_scene(pieces, assembly, cell.layout, choice.letter, table_z)
         q_now = cell.arm.joint_positions()
         code = "no_ik"
