@@ -14,6 +14,7 @@ from __future__ import annotations
 import atexit
 import logging
 import math
+import struct
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -391,7 +392,11 @@ class RunLogger:
             duration = end_time - self._clock_start
             ns = self._ns(end_time)
             self._write(tp.RUN, end_time, rm.run_info(ns, self.mission, final, self._outcome_detail, duration), ns)
-            self._flush_locked(time.monotonic())
+            try:
+                self._flush_locked(time.monotonic())
+            except ValueError as exc:  # the file is finished anyway; the loss is said in the file itself
+                self._mcap.add_message(self._channel(tp.ROSOUT), ns, self._encoder(tp.ROSOUT)(
+                    rm.rosout(ns, LEVELS["ERROR"], "soma.logs", str(exc))), ns)
             self._mcap.add_metadata(OUTCOME_METADATA, {"outcome": final, "detail": self._outcome_detail,
                                                        "duration": repr(duration), "end_ns": str(ns)})
             self._mcap.finish()
@@ -522,11 +527,21 @@ class RunLogger:
         """Encode and add the queued messages, then close the chunk and flush the file."""
         pending, self._pending = self._pending, []
         add = self._mcap.add_message
+        failed: list[str] = []
         for channel_id, ns, encode, payload in pending:
-            add(channel_id, ns, payload if encode is None else encode(payload), ns)  # log_time, data, publish_time
+            try:
+                data = payload if encode is None else encode(payload)
+            except (TypeError, ValueError, struct.error, KeyError, AttributeError) as exc:
+                # One bad message must not cost the others; its error still reaches the caller below.
+                failed.append(f"channel {channel_id} at {ns} ns: {type(exc).__name__}: {exc}")
+                continue
+            add(channel_id, ns, data, ns)  # log_time, data, publish_time
         if pending or force:
             self._mcap.flush()
         self._last_flush_wall = now
+        if failed:
+            raise ValueError(f"run log {self.path}: {len(failed)} message(s) could not be encoded, first "
+                             f"{failed[0]}")
 
     def _flush_loop(self) -> None:
         period = max(0.05, self.config.flush_period / 2)

@@ -47,3 +47,27 @@ def test_queue_is_written_when_it_grows_past_its_bound_whatever_the_period(tmp_p
     assert grown > start + 10_000  # written (compressed) before the period ran out
     with open_log(path) as run:
         assert run.count("/rosout") == MAX_PENDING + 10
+
+
+def test_a_message_that_cannot_be_encoded_costs_only_itself(tmp_path: Path) -> None:
+    path = tmp_path / "bad.mcap"
+    log = open_run_log(path, "bad", {"flush_period": 0.0})  # every write flushes: the error is the caller's
+    log.log_joint_state(0.0, ("joint_1",), [0.1])
+    with pytest.raises(ValueError, match="1 message\\(s\\) could not be encoded"):
+        log.log_joint_state(0.1, ("joint_1",), ["not a number"])  # struct refuses it at the flush
+    log.log_joint_state(0.2, ("joint_1",), [0.3])
+    log.finish()
+    with open_log(path) as run:
+        assert [round(t, 3) for t in run.joint_states()[1]] == [0.0, 0.2]
+
+
+def test_a_bad_message_at_the_end_still_leaves_a_finished_file(tmp_path: Path) -> None:
+    path = tmp_path / "bad_end.mcap"
+    log = open_run_log(path, "bad_end", {"flush_period": 1000.0})
+    log.log_joint_state(0.0, ("joint_1",), [0.1])
+    log.log_joint_state(0.1, ("joint_1",), ["not a number"])
+    log.finish()
+    with open_log(path) as run:
+        errors = [d.msg.msg for d in run.messages("/rosout") if d.msg.level == 40]
+        assert run.outcome[0] == "stopped" and run.count("/joint_states") == 1
+    assert len(errors) == 1 and "could not be encoded" in errors[0]
