@@ -313,13 +313,15 @@ def calibrate_spread(camera_to_flange: np.ndarray, flange_to_base: Sequence[np.n
 
 
 def arc_camera_poses(
-    target, count: int = 12, distance: float = 0.40, tilts: Sequence[float] = (np.radians(25.0), np.radians(15.0)),
+    target, count: int = 12, distance: float = 0.40, tilts: Sequence[float] = (np.radians(40.0), np.radians(25.0)),
     azimuth_span: tuple[float, float] = (np.radians(90.0), np.radians(270.0)), roll: float = np.radians(20.0),
 ) -> list[np.ndarray]:
     """`count` optical-frame poses (base frame) `distance` from `target` on an arc of azimuths (base-frame
     angles of the eye's horizontal offset), alternating tilts from the vertical and varied roll about the
     viewing axis, as Tsai-Lenz needs rotations about distinct axes. The arc keeps the eye between the robot
-    and a board beside it: from the far side the camera looks back at the arm and the forearm hides the board."""
+    and a board beside it: from the far side the camera looks back at the arm and the forearm hides the board.
+    Tilts of 40 and 25 deg: at 25 / 15 deg the focal length came out 1-10 % off (nearly fronto-parallel views
+    cannot tell focal length from distance) and the hand-eye error was 2-5x larger."""
     target = np.asarray(target, dtype=float)
     poses = []
     for k in range(count):

@@ -27,7 +27,7 @@ def test_calibration_mission_recovers_the_mounting(seed, tmp_path):
     assert r < stored_r  # better than the camera's stored (erroneous) mounting
     saved = load_calibration(path)
     np.testing.assert_allclose(saved.camera_to_flange, run.world.map.camera_mounting, atol=1e-9)
-    assert abs(saved.intrinsics.fx - run.backend.camera.intrinsics.fx) < 0.03 * run.backend.camera.intrinsics.fx
+    assert abs(saved.intrinsics.fx - run.backend.camera.intrinsics.fx) < 0.01 * run.backend.camera.intrinsics.fx
     # The look that follows (the camera pipeline, oblique views while pieces are missing) sees every piece
     # with the new mounting, within 2 mm of the truth at every cube.
     truth = run.backend.ground_truth()
