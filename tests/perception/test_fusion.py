@@ -80,3 +80,23 @@ def test_a_piece_on_the_stand_is_located_on_the_stand():
     pieces = PiecesSection()
     update_estimates(pieces, [_observation("L", pose)], 0.0, ("L",), DEFAULT_LAYOUT)
     assert pieces.estimates["L"].location is PieceLocation.ON_STAND
+
+
+def test_piece_uncertain_asks_for_a_look_when_the_track_has_aged():
+    import skills.nodes  # noqa: F401  (registers the node types)
+    from drivers.clock import SimClock
+    from skills.nodes.conditions import PieceUncertain
+    from trees.engine import BehaviorTree, Status
+    from world_model.state import AssemblySection
+
+    clock = SimClock()
+    condition = PieceUncertain(max_position_sigma=0.002, expected=1)
+    tree = BehaviorTree(condition, clock=clock)
+    pieces = PiecesSection()
+    pose = make_transform(np.eye(3), [0.30, 0.30, 0.0125])
+    update_estimates(pieces, [_observation("V", pose)], 0.0, ("V",))
+    tree.blackboard.set("pieces", pieces)
+    tree.blackboard.set("assembly", AssemblySection())
+    assert condition.tick() is Status.FAILURE  # fresh: 0.7 mm
+    clock.advance(120.0)  # a random walk of 0.2 mm per sqrt s: 2.3 mm after two minutes
+    assert condition.tick() is Status.SUCCESS
