@@ -2,8 +2,8 @@
 `soma logs info` / `tree --at` times on a 10-minute log.
 
 The representative run is `make run`: `soma run trees/missions/assemble_cube.yaml`, seed 7, in simulation
-(about 77 s of robot time in ~10 s of wall time, so the logger's per-message cost weighs ~7x more than on the
-real-time cell). The same run is repeated without a log, with the mission's `log:` section (as shipped: no
+(110-125 s of robot time in 10-30 s of wall time, so the logger's per-message cost weighs 4-10x more than on
+the real-time cell). The same run is repeated without a log, with the mission's `log:` section (as shipped: no
 camera frames) and with every rate at the logger's defaults (camera frames at 1 Hz when the skills capture),
 interleaved, each in a fresh interpreter as `make run` is (so first-run costs such as the logging modules'
 imports and schema parsing count). Two measures of the cost:
