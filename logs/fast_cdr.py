@@ -6,7 +6,7 @@ mcap-ros2-support's interpreting encoder costs 25 us per JointState and 150 us p
 that run's wall time), and rosbags' public `serialize_cdr` costs ~0.55 s per run to parse and generate code
 for the run's types (~5 %), either of which alone uses the whole <= 5 % logging budget.
 
-The Tick takes ~10 us with the library and ~2 us here (each microsecond per tick is ~0.03 % of that run).
+The Tick takes ~10 us with the library and 0.4 us here (each microsecond per tick is ~0.03 % of that run).
 A layout (the joint names, the frame names) is fixed for a whole run, so its constant bytes (lengths, names,
 padding) are worked out once and cached; each message is then one `struct.pack` of the stamp and the numbers.
 Tests compare every byte with the library's encoder. Every other type goes through the library.
