@@ -271,8 +271,12 @@ class Harness:
 # will arrive there (the planned grasp carried over), and moved a little when it is not clear.
 TARGET_SHIFT = (0.0, -0.62)
 # Per piece, if its target is not clear: extra shifts (m) tried in order, each with a few random turns.
-FALLBACK_SHIFTS = tuple((dx, dy) for dy in (0.0, -0.03, 0.03) for dx in (0.0, -0.03, 0.03, -0.06, 0.06, -0.09, 0.09))
-OBSTACLE_MARGIN = 0.008  # m between the gripper (housing, open fingers) or a cube and an obstacle
+FALLBACK_SHIFTS = tuple(sorted(((dx, dy) for dy in (0.0, -0.03, 0.03, -0.06, 0.06, 0.09, 0.12, 0.15)
+                               for dx in (0.0, -0.03, 0.03, -0.06, 0.06, -0.09, 0.09, -0.12, 0.12)),
+                              key=lambda d: (abs(d[0]) + abs(d[1]), d)))
+REACH = 0.58  # m from the base axis: top-down places farther out have no IK at the travel height
+OBSTACLE_MARGIN = 0.02  # m between the gripper (housing, open fingers) or a cube and an obstacle: a held piece
+# pivots a few mm in the hand, and the joint moves at travel height sway
 
 
 @dataclass(frozen=True)
@@ -345,11 +349,26 @@ def place_is_clear(letter: str, target: np.ndarray, cube_size: float, grasp: Top
     return True
 
 
+def _fingers_clear_of_placed(target: np.ndarray, grasp: TopGrasp | None, start: np.ndarray,
+                             placed: dict[str, np.ndarray], gt) -> bool:
+    """Whether the open fingers releasing a piece at `target` clear the pieces already at their targets."""
+    if grasp is None or not placed:
+        return True
+    tcp = target @ np.linalg.inv(start) @ grasp.tcp
+    others = []
+    for k, pose in placed.items():
+        s = gt.domain.pieces[k].cube_size
+        yaw, _ = _grid_frame(pose)
+        axes = (np.array([np.cos(yaw), np.sin(yaw)]), np.array([-np.sin(yaw), np.cos(yaw)]))
+        others += [(c[:2], s / 2, axes, c[2] + s / 2) for c in _cubes(k, pose, s)]
+    return fingers_clear(TopGrasp(tcp, grasp.width), others)
+
+
 def episode_targets(gt, rng: np.random.Generator, max_turn: float = np.deg2rad(20.0),
                     obstacles: list[Obstacle] = (), grasps: dict[str, TopGrasp] | None = None) -> dict[str, np.ndarray]:
-    """A target pose per piece, turned by a random yaw, clear of the other targets and, with the gripper as
-    `grasps` will bring it, of the `obstacles`; a piece whose place is not clear is moved a little
-    (FALLBACK_SHIFTS)."""
+    """A target pose per piece, turned by a random yaw: clear of the other targets, within reach and, with the
+    gripper as `grasps` will bring it, its fingers clear of the pieces placed before it and everything clear of
+    the `obstacles`; a piece whose place is not clear is moved (FALLBACK_SHIFTS, nearest first)."""
     targets: dict[str, np.ndarray] = {}
     for letter in PIECE_LETTERS:
         s = gt.domain.pieces[letter].cube_size
@@ -364,7 +383,9 @@ def episode_targets(gt, rng: np.random.Generator, max_turn: float = np.deg2rad(2
                 cubes = _cubes(letter, pose, s)
                 clear = all(np.min(np.linalg.norm(cubes[:, None, :2] - _cubes(j, t, s)[None, :, :2], axis=2))
                             > s * np.sqrt(2) + 0.006 for j, t in targets.items())
-                if clear and place_is_clear(letter, pose, s, grasp, start, list(obstacles)):
+                clear = clear and float(np.max(np.linalg.norm(cubes[:, :2], axis=1))) < REACH
+                if (clear and place_is_clear(letter, pose, s, grasp, start, list(obstacles))
+                        and _fingers_clear_of_placed(pose, grasp, start, targets, gt)):
                     chosen = pose
                     break
             if chosen is not None:
