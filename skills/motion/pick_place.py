@@ -235,7 +235,9 @@ class PickPlacePlanner:
         mid = np.eye(4)
         mid[:3, 3] = (pa[:3, 3] + pb[:3, 3]) / 2 + np.array([0, 0, SPLIT_LIFT])
         mid[:3, :3] = Slerp([0, 1], Rotation.from_matrix(np.stack([pa[:3, :3], pb[:3, :3]])))(0.5).as_matrix()
-        return [sol.q for sol in self.kin.iter_ik(mid, reference_q=(qa + qb) / 2, branches=(solution_space(qa),))]
+        # Each leg is executed as its own joint move, so the guard holds where the first one ends too.
+        return [sol.q for sol in self.kin.iter_ik(mid, reference_q=(qa + qb) / 2, branches=(solution_space(qa),))
+                if not violations(sol.q[None], self.kin.limits, self.guard)]
 
     def _reach(self, q_from: np.ndarray, pose: np.ndarray, half: float, decisions: list | None = None,
                label: str = "", prefix: tuple[str, np.ndarray] | None = None) -> tuple | None:
