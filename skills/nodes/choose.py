@@ -79,7 +79,8 @@ class ExactPlacement(_Chooser):
         order = plan_sequence(assembly.figure_cells, placed, grids, layout, veto=plan.rejected, first_letter=first)
         if not order:
             report(self, "no_legal_placement",
-                   f"no top-down build order for the remaining pieces {sorted(grids)} from their resting poses")
+                   f"no build order (top-down transfers after at most two flips) for the remaining pieces "
+                   f"{sorted(grids)} from their resting poses")
             return FAILURE
         letter, cells = order[0]
         return self._choose(plan, letter, cells, "exact")
