@@ -209,6 +209,7 @@ def main() -> int:
         return 2
 
     pieces_total = identified = 0
+    missed: list[tuple[int, str, str]] = []
     position, rotation = [], []
     hand_eye_t, hand_eye_r = [], []
     rms_before, rms_after = [], []
@@ -243,6 +244,7 @@ def main() -> int:
                 pieces_total += 1
                 d = found.get(letter)
                 if d is None or np.linalg.norm(d.pose[:3, 3] - pose[:3, 3]) > IDENTIFIED_WITHIN:
+                    missed.append((seed, letter, "not found" if d is None else "elsewhere"))
                     continue
                 identified += 1
                 position.append(float(np.linalg.norm(d.pose[:3, 3] - pose[:3, 3])))
@@ -259,6 +261,8 @@ def main() -> int:
     print(f"{'metric':44s} {'median':>9s} {'p95':>9s} {'target':>12s}")
     print(f"{'identification (pieces right / all)':44s} {accuracy:8.2f}% {'':>9s} {'100 %':>12s}"
           f"   ({identified}/{pieces_total})")
+    if missed:
+        print(f"{'  not identified (scene seed, piece)':44s} " + ", ".join(f"{s} {k} ({why})" for s, k, why in missed))
     print(f"{'position error (mm)':44s} {np.median(pos):9.3f} {np.percentile(pos, 95):9.3f} {'<= 1 mm':>12s}")
     print(f"{'orientation error mod symmetry (deg)':44s} {np.median(rot):9.3f} {np.percentile(rot, 95):9.3f}"
           f" {'<= 2 deg':>12s}")
