@@ -5,7 +5,9 @@ How each fault shows itself (what a skill sees):
   falls by contact physics; nothing is teleported); object_detected() then reports the truth.
 - failed_grasp: the next grip is not executed (fingers stay open): the grip ends with no object.
 - camera_blackout: frames are black with no depth (all zeros) for `duration` s.
-- ik_error / driver_error: the next `count` move_line (IK) / motion commands raise IKError / DriverError.
+- ik_error: the next `count` arm motion commands (move_joint or move_line) raise IKError, as a controller that
+  finds no joint solution for the commanded motion would; the arm does not move.
+- driver_error: the next `count` motion commands raise DriverError with the given message.
 - arm_timeout: the arm halts and stops answering for `duration` s: commands are swallowed, status stays
   MOVING, the joint state freezes at its last value.
 - operator_stop: the arm halts; motion commands raise OperatorStopError for `duration` s.
@@ -143,17 +145,22 @@ class FaultyArm(Arm):
             raise DriverError(f"{event}: {error.spec.params['message']}")
         return not self._timed_out()
 
+    def _refuse_on_ik_error(self, command: str) -> None:
+        if self._injector.consume("ik_error") is not None:
+            raise IKError(f"{command}: injected IK failure (no joint solution for the commanded motion)")
+
     def move_joint(self, trajectory: JointTrajectory) -> None:
         """Follow a joint trajectory (unless a fault refuses or swallows it)."""
-        if self._before_motion("move_joint"):
-            self.inner.move_joint(trajectory)
+        if not self._before_motion("move_joint"):
+            return
+        self._refuse_on_ik_error("move_joint")
+        self.inner.move_joint(trajectory)
 
     def move_line(self, poses: Sequence[np.ndarray], speed: float) -> None:
         """Cartesian line motion (unless a fault refuses or swallows it)."""
         if not self._before_motion("move_line"):
             return
-        if self._injector.consume("ik_error") is not None:
-            raise IKError("move_line: injected IK failure (no solution)")
+        self._refuse_on_ik_error("move_line")
         self.inner.move_line(poses, speed)
 
     def stop(self) -> None:

@@ -127,6 +127,24 @@ def test_ik_error_and_driver_error_refuse_the_next_commands(cell):
     assert [e.fault for e in rec.events] == ["ik_error", "driver_error"]
 
 
+def test_ik_error_refuses_joint_trajectories_too_and_the_arm_stays_put(cell):
+    drivers, rec = faulty(cell, {"when": {"event": "move_joint", "count": 1}, "fault": "ik_error",
+                                 "params": {"count": 2}})
+    q = drivers.arm.joint_positions()
+    with pytest.raises(IKError, match="move_joint: injected IK failure"):
+        drivers.arm.move_joint(_move(q, np.array([0.3, 0, 0, 0, 0, 0])))
+    cell.step(0.3)
+    assert np.allclose(cell.arm.joint_positions(), q, atol=1e-3)  # nothing was executed
+    assert cell.arm.status() == MotionStatus.IDLE
+    target = drivers.arm.tcp_pose()
+    target[2, 3] -= 0.02
+    with pytest.raises(IKError, match="move_line"):  # the second of its two uses
+        drivers.arm.move_line([target], 0.1)
+    drivers.arm.move_joint(_move(q, np.array([0.3, 0, 0, 0, 0, 0])))
+    assert cell.arm.status() == MotionStatus.MOVING
+    assert [(e.fault, e.target) for e in rec.events] == [("ik_error", "arm")]
+
+
 def test_arm_timeout_swallows_commands_and_freezes_the_state(cell):
     drivers, rec = faulty(cell, {"when": 0.1, "fault": "arm_timeout", "params": {"duration": 1.0}})
     cell.step(0.15)

@@ -2,8 +2,8 @@
 the place_one test mission, and the recovery path and the outcome are what the skills are built to do.
 
 Some faults are absorbed without a recorded failure: missed/swapped detections on the first capture are cleared by
-the search view and the per-cycle re-perception, ik_error acts on move_line (the skills move in joint
-space), and a knocked piece is simply seen at its new place on the next look.
+the search view and the per-cycle re-perception, and a knocked piece is simply seen at its new place on the
+next look. An IK error on a joint move is a planning failure: Recover tries another placement.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ CASES: dict[str, tuple[dict, dict[str, int], list[str]]] = {
     # A 1 cm / 5 deg error on the first capture: on this layout the first transfer still succeeds (measured;
     # before the pick clearance check a finger landed on the piece here), so nothing is recorded.
     "pose_noise": ({"when": {"event": "capture", "count": 1}}, {}, []),
-    "ik_error": ({"when": {"event": "move_joint", "count": 2}}, {}, []),
+    "ik_error": ({"when": {"event": "move_joint", "count": 2}}, {"planning/no_ik": 1}, ["other_placement"]),
     "driver_error": ({"when": {"event": "move_joint", "count": 3}}, {"execution/driver_error": 1}, ["re_perceive"]),
     "arm_timeout": ({"when": {"event": "move_joint", "count": 3}, "params": {"duration": 3.0}},
                     {"grasp/miss": 1}, ["re_grasp"]),
