@@ -378,12 +378,23 @@ class FaultFilteredObserver:
     def __init__(self, inner: Any, faulty: Any) -> None:
         self.inner = inner
         self.faulty = faulty
+        if hasattr(inner, "observe_placed"):  # Verify asks for it only when the observer has it
+            self.observe_placed = self._observe_placed
 
     def observe(self, views: list, letters: tuple[str, ...]) -> list:
         """The inner observations with the active perception faults applied."""
+        return self._filtered(self.inner.observe(views, letters))
+
+    def _observe_placed(self, views: list, letter: str, planned_centres: np.ndarray,
+                        other_centres: np.ndarray) -> Any:
+        """The inner observer's fit of the piece just placed, through the same perception faults."""
+        found = self.inner.observe_placed(views, letter, planned_centres, other_centres)
+        kept = self._filtered([found] if found is not None else [])
+        return next((o for o in kept if o.letter == letter), None)
+
+    def _filtered(self, observations: list) -> list:
         from dataclasses import replace
 
-        observations = self.inner.observe(views, letters)
         detections = []
         for obs in observations:
             pose = np.eye(4)
