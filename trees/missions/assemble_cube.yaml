@@ -10,8 +10,9 @@ driver:
   backend: sim
   seed: 7  # any random layout builds (pieces on the wrong face are flipped on the regrasp stand)
   randomize: true
-  # camera: the perception pipeline; ground_truth: the TEST-ONLY oracle of trees/wiring.py
-  perception: ground_truth
+  # camera: the wrist camera pipeline (calibrated first, see lib/assembly.yaml); ground_truth: the TEST-ONLY
+  # oracle of trees/wiring.py, for tests that isolate skills from perception
+  perception: camera
 world:
   figure: cube
 policy:

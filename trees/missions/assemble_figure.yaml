@@ -11,7 +11,7 @@ driver:
   backend: sim
   seed: 7
   randomize: true
-  perception: ground_truth  # TEST-ONLY oracle; camera for the perception pipeline
+  perception: camera  # the wrist camera pipeline (ground_truth is the TEST-ONLY oracle of trees/wiring.py)
 world:
   figure: steps  # or a path such as ../../world_model/puzzle/figures/tower.yaml
 policy:

@@ -10,6 +10,8 @@ include: lib/assembly.yaml
 driver:
   backend: sim
   seed: 7
+  # TEST-ONLY oracle: on the camera this demo fails today (seed 7: 1/7 placed), so it isolates recovery from
+  # perception until the camera path recovers from the perception faults too (see skills/README.md)
   perception: ground_truth
 world:
   figure: cube

@@ -27,7 +27,7 @@ subtrees:
     Sequence:
       children:
         - WaitForCommand: {name: start, command: start}
-        - CalibrateHandEye: {name: extrinsics}
+        - CalibrateHandEye: {name: extrinsics, mode: calibrate}  # hand-eye on the table's chessboard first
         - Fallback:
             name: build
             children:
