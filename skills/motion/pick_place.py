@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from skills.motion.cartesian import straight_line
-from skills.motion.grasps import CUBE, RELEASE_GAP, Grasp, rest_cells, top_down_grasps
+from skills.motion.grasps import CUBE, RELEASE_GAP, Grasp, top_down_grasps
 from skills.motion.insertion import insertion_grasps
 from skills.motion.regrasp import regrasp_sequences, target_classes, tilted_places
 from skills.motion.singularity_guard import (

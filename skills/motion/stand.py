@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from skills.motion.grasps import boxes_overlap, tool_boxes, world_boxes
+from skills.motion.grasps import tool_boxes, world_boxes
 from world_model.cell_layout import Stand
 from world_model.robot.tooling import RG2
 

@@ -177,12 +177,7 @@ def calibrate_hand_eye(
         method=HAND_EYE_METHODS[method],
     )
     camera_to_flange = make_transform(orthonormalize(rotation), translation.ravel())
-    boards = [f @ camera_to_flange @ b for f, b in zip(flange_to_base, board_to_camera, strict=True)]
-    positions = np.array([b[:3, 3] for b in boards])
-    position_spread = float(np.sqrt(np.mean(np.sum((positions - positions.mean(axis=0)) ** 2, axis=1))))
-    mean_rotation = orthonormalize(sum(b[:3, :3] for b in boards))
-    rotation_spread = float(np.sqrt(np.mean([rotation_angle(mean_rotation.T @ b[:3, :3]) ** 2 for b in boards])))
-    return HandEyeCalibration(camera_to_flange, method, position_spread, rotation_spread, len(boards))
+    return calibrate_spread(camera_to_flange, flange_to_base, board_to_camera, method)
 
 
 def hand_eye_from_images(
