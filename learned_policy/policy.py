@@ -37,15 +37,27 @@ class PlacementPolicy:
         """Q for the 688 inside actions of a state (`action_tables().compact` order, unmasked)."""
         return self.network.q_values(encode_observation(occupancy, remaining, current))
 
+    def _inside_legal(self, occupancy: int, remaining: int, current: int, legal: np.ndarray | None) -> np.ndarray:
+        if legal is None:
+            return legal_masks_compact(np.array([occupancy]), np.array([remaining]), np.array([current]),
+                                       self.mask)[0]
+        return legal[action_tables().compact]
+
     def decide(self, occupancy: int, remaining: int, current: int = -1,
                legal: np.ndarray | None = None) -> int | None:
         """The legal action with the highest Q, or None when no action is legal."""
         compact = action_tables().compact
-        if legal is None:
-            inside_legal = legal_masks_compact(np.array([occupancy]), np.array([remaining]), np.array([current]),
-                                               self.mask)[0]
-        else:
-            inside_legal = legal[compact]
+        inside_legal = self._inside_legal(occupancy, remaining, current, legal)
         if not inside_legal.any():
             return None
         return int(compact[self.network.best(encode_observation(occupancy, remaining, current), inside_legal)])
+
+    def ranked(self, occupancy: int, remaining: int, current: int = -1,
+               legal: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The legal actions (cube action indices) and their Q values, best first (what the log records)."""
+        compact = action_tables().compact
+        inside_legal = self._inside_legal(occupancy, remaining, current, legal)
+        q = self.network.q_masked(encode_observation(occupancy, remaining, current), inside_legal)
+        idx = np.flatnonzero(inside_legal)
+        order = idx[np.argsort(-q[idx], kind="stable")]
+        return compact[order].astype(np.int64), q[order].astype(float)

@@ -10,6 +10,7 @@ it, nodes declare the section as a port and update it in place. Imports nothing 
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -155,12 +156,16 @@ class GraspPlan:
 
 @dataclass(frozen=True, slots=True)
 class PlacementChoice:
-    """A chosen placement: piece letter, the figure cells it will fill, who chose it and its action index."""
+    """A chosen placement: piece letter, the figure cells it will fill, who chose it and its action index; a
+    learned chooser adds its Q value, how many actions its mask allowed, and the best (action, Q) pairs."""
 
     letter: str
     cells: tuple[Cell, ...]
     chooser: str
     action: int = -1
+    q_value: float = math.nan
+    mask_size: int = 0
+    candidates: tuple[tuple[int, float], ...] = ()
 
 
 @dataclass

@@ -51,6 +51,9 @@ def feasible_first_steps(assembly: AssemblySection, grids: dict[str, RestingGrid
     return [step for step, f in zip(steps, flips, strict=True) if f == fewest]
 
 
+CANDIDATES_LOGGED = 5  # best (action, Q) pairs kept with a learned choice, enough to see how close the call was
+
+
 class _Chooser(SyncAction):
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IN, PIECES_IN, PLAN_IO, FAILURES_IO)
 
@@ -58,8 +61,9 @@ class _Chooser(SyncAction):
         cell = cell_of(self)
         return table_grids(self.read("pieces"), self.read("assembly"), cell.layout.table_height)
 
-    def _choose(self, plan: PlanSection, letter: str, cells, chooser: str, action: int = -1) -> Status:
-        plan.placement = PlacementChoice(letter, tuple(cells), chooser, action)
+    def _choose(self, plan: PlanSection, letter: str, cells, chooser: str, action: int = -1,
+                **scores: object) -> Status:
+        plan.placement = PlacementChoice(letter, tuple(cells), chooser, action, **scores)
         plan.choices.append(plan.placement)
         plan.grasp = None
         return SUCCESS
@@ -123,12 +127,15 @@ class ChoosePlacement(_Chooser):
             by_action[action] = (letter, cells)
         remaining = pieces_mask(k for k in grids)
         try:
-            action = cell.placement_policy().decide(cells_mask(assembly.occupied), remaining, -1, legal)
+            actions, q = cell.placement_policy().ranked(cells_mask(assembly.occupied), remaining, -1, legal)
         except (OSError, ValueError, KeyError) as exc:
             # No usable checkpoint: not a failure of the run, the Fallback's exact planner decides.
             self.unavailable = str(exc)
             return FAILURE
-        if action is None or action not in by_action:
+        if len(actions) == 0 or int(actions[0]) not in by_action:
             return FAILURE
+        action = int(actions[0])
         letter, cells = by_action[action]
-        return self._choose(plan, letter, cells, "dqn", action)
+        top = tuple((int(a), float(v)) for a, v in zip(actions[:CANDIDATES_LOGGED], q[:CANDIDATES_LOGGED], strict=True))
+        return self._choose(plan, letter, cells, "dqn", action, q_value=float(q[0]), mask_size=int(legal.sum()),
+                            candidates=top)

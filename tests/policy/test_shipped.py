@@ -1,5 +1,7 @@
 """The shipped checkpoints load by default and play as documented in learned_policy/README.md."""
 
+import numpy as np
+
 from learned_policy.action_tables import action_tables
 from learned_policy.checkpoint import shipped_checkpoint
 from learned_policy.evaluation import evaluate
@@ -23,3 +25,23 @@ def test_shipped_random_checkpoint_is_near_the_optimum():
     assert policy.order == "random"
     result = evaluate(policy.decide, "random", 3, 400, seed=500)
     assert result.wilson[1] >= 0.60 and result.success_rate >= 0.55
+
+
+def test_ranked_actions_start_with_the_decision_and_fall_in_q():
+    import random
+
+    from world_model.puzzle import cube_oracle
+
+    policy = PlacementPolicy.load(order="agent")
+    rng = random.Random(5)
+    for _ in range(20):
+        occ, rem = cube_oracle.random_played_state(rng, max_pieces=5)
+        actions, q = policy.ranked(occ, rem)
+        chosen = policy.decide(occ, rem)
+        if chosen is None:
+            assert len(actions) == 0
+            continue
+        assert int(actions[0]) == chosen
+        assert list(q) == sorted(q, reverse=True)
+        legal = set(np.flatnonzero(cube_oracle.legal_actions(occ, rem)).tolist())
+        assert set(actions.tolist()) == legal
