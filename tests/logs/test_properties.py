@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from drivers.clock import SimClock
 from logs.inspection import tree_at_text
 from logs.reader import open_log
 from logs.writer import LogConfig, LogConfigError, open_run_log
@@ -18,16 +19,6 @@ from trees.engine.events import StatusChange
 from trees.engine.status import Status
 
 STATUSES = list(Status)
-
-
-class StepClock:
-    """A clock the test advances by hand."""
-
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def now(self) -> float:
-        return self.t
 
 
 @given(st.lists(st.tuples(st.floats(0.001, 1.0), st.integers(0, 4), st.sampled_from(STATUSES)), min_size=1,
@@ -84,18 +75,13 @@ def test_config_errors_name_the_setting() -> None:
     assert LogConfig.from_mapping({"camera_hz": 2, "path": "x.mcap"}).camera_hz == 2
 
 
-def test_logger_as_an_engine_observer(tmp_path: Path) -> None:
-    clock = StepClock()
+def test_logger_as_an_engine_observer(record_tree) -> None:
+    clock = SimClock()
     grasp = Scripted(name="grasp", statuses=["RUNNING", "FAILURE"])
     regrasp = Scripted(name="regrasp", statuses=["RUNNING", "SUCCESS"])
     tree = BehaviorTree(Sequence(Scripted(name="look", statuses=["SUCCESS"]), Fallback(grasp, regrasp,
                                  name="pick"), name="root"), clock=clock)
-    path = tmp_path / "engine.mcap"
-    with open_run_log(path, "engine", clock=clock) as log:
-        log.log_tree(tree)
-        tree.add_observer(log)
-        while tree.tick() is Status.RUNNING:
-            clock.t += 0.1
+    path = record_tree("engine", tree, clock)
     with open_log(path) as run:
         assert run.outcome == ("success", "")
         nodes = run.tree_structure()

@@ -7,12 +7,12 @@ import math
 import re
 from pathlib import Path
 
+from drivers.clock import SimClock
 from logs.plots import plot_placements
 from logs.reader import open_log
 from logs.records import GraspPlanRecord, PlacedPiece, PlacementDecision, Pose, WorldSnapshot
 from logs.report import report_html
 from logs.writer import open_run_log
-from trees.engine.status import Status
 from world_model.failures import Failure, FailureCategory, FaultEvent
 
 CELLS_V = ((0, 0, 0), (1, 0, 0), (0, 1, 0))
@@ -91,31 +91,20 @@ def test_python_logging_is_captured_until_the_file_is_finished(tmp_path: Path) -
     assert lines == [(20, "soma.skills", "regrasp needed for V")]
 
 
-def test_gantt_counts_instant_leaves_that_repeat_their_result(tmp_path: Path) -> None:
+def test_gantt_counts_instant_leaves_that_repeat_their_result(record_tree) -> None:
     """A leaf that succeeds within one tick every cycle changes status only the first time; the Gantt's
     activities still hold one run per cycle (inferred from the Sequence around it), and nothing more."""
     from logs.plots import leaf_activities, unlogged_runs
     from trees.engine import BehaviorTree, Fallback, Scripted, Sequence
     from trees.engine.decorators import Repeat
 
-    class Clock:
-        t = 0.0
-
-        def now(self) -> float:
-            return self.t
-
-    clock = Clock()
+    clock = SimClock()
     cycle = Sequence(Scripted(name="choose", statuses=["SUCCESS"]),
                      Fallback(Scripted(name="fast", statuses=["SUCCESS"]), Scripted(name="slow", statuses=["SUCCESS"]),
                               name="plan"),
                      Scripted(name="move", statuses=["RUNNING", "SUCCESS"], after="repeat"), name="cycle")
     tree = BehaviorTree(Repeat(cycle, name="root", num_cycles=3), clock=clock)
-    path = tmp_path / "cycles.mcap"
-    with open_run_log(path, "cycles", clock=clock) as log:
-        log.log_tree(tree)
-        tree.add_observer(log)
-        while tree.tick() is Status.RUNNING:
-            clock.t += 0.1
+    path = record_tree("cycles", tree, clock)
     with open_log(path) as run:
         nodes, changes = run.tree_structure(), run.status_changes()
         acts = leaf_activities(nodes, changes, run.duration) + unlogged_runs(nodes, changes, run.duration)

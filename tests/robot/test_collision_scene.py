@@ -64,6 +64,18 @@ def _widest_collision_deg(qs: np.ndarray, hits: list[bool]) -> float:
     return widest
 
 
+def _assert_path_check_sound(qa: np.ndarray, qb: np.ndarray, finger_half_opening: float, max_samples: int):
+    """Whatever dense 0.25 deg sampling of qa -> qb finds in collision at least 1 deg wide, the batched
+    coarse-to-fine check must find too; returns the check and the dense sample count."""
+    n = int(math.ceil(np.max(np.abs(qb - qa)) / math.radians(0.25))) + 1
+    dense = np.linspace(qa, qb, min(n, max_samples))
+    widest = _widest_collision_deg(dense, [SCENE.in_collision(q, finger_half_opening) for q in dense])
+    check = SCENE.check_joint_path([qa, qb], finger_half_opening)
+    if widest >= RESOLUTION_DEG:
+        assert not check.free
+    return check, n
+
+
 # The path check promises (docstring, issue 5) that checked configurations are at most 1 deg / 5 mm apart and
 # that every interval between them is certified or at that resolution: a contact spanning at least 1 deg of
 # joint motion is always found; a grazing contact narrower than that may be missed (hypothesis found one).
@@ -77,12 +89,7 @@ def test_path_check_is_sound_against_dense_sampling(a, b):
     qa, qb = np.array(a), np.array(b)
     SCENE.set_cell_contents()
     SCENE.set_held(None)
-    n = int(math.ceil(np.max(np.abs(qb - qa)) / math.radians(0.25))) + 1
-    dense = np.linspace(qa, qb, min(n, 400))
-    widest = _widest_collision_deg(dense, [SCENE.in_collision(q, 0.02) for q in dense])
-    check = SCENE.check_joint_path([qa, qb], 0.02)
-    if widest >= RESOLUTION_DEG:
-        assert not check.free
+    check, n = _assert_path_check_sound(qa, qb, 0.02, 400)
     assert check.checks <= n + 1
 
 
@@ -164,12 +171,7 @@ def test_path_check_is_sound_near_cubes_and_with_a_held_piece(da, db, cx, cy):
     tcp = KIN.fk(HOME)[:3, 3]
     SCENE.set_cell_contents({"p": [tcp + np.array([cx, cy, -0.06])]}, [tcp + np.array([cy, cx, -0.12])])
     SCENE.set_held([np.array([0.0, 0.0, 0.0])])
-    n = int(math.ceil(np.max(np.abs(qb - qa)) / math.radians(0.25))) + 1
-    dense = np.linspace(qa, qb, min(n, 300))
-    widest = _widest_collision_deg(dense, [SCENE.in_collision(q, 0.0125) for q in dense])
-    check = SCENE.check_joint_path([qa, qb], 0.0125)
-    if widest >= RESOLUTION_DEG:
-        assert not check.free
+    _assert_path_check_sound(qa, qb, 0.0125, 300)
     SCENE.set_cell_contents()
     SCENE.set_held(None)
 
