@@ -7,12 +7,15 @@ mean / median / spread, wall time, regrasps per assembly, TCP travel, the failur
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import statistics
 from collections import Counter
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -94,6 +97,13 @@ def run_trials(specs: Sequence[TrialSpec], jobs: int = 1, progress: Callable[[An
             if progress:
                 progress(out[-1])
         return out
+
+
+def append_report(path: Path, configuration: str, report: Any) -> None:
+    """Append one trial's RunReport as a JSON line (with its configuration name) to `path`."""
+    record = {"configuration": configuration, **dataclasses.asdict(report)}
+    with open(path, "a", encoding="utf-8") as out:
+        out.write(json.dumps(record, default=str) + "\n")
 
 
 @dataclass(frozen=True)

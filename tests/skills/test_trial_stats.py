@@ -46,3 +46,16 @@ def test_random_fault_plans_name_a_known_fault():
         plan = random_fault_plan(np.random.default_rng(seed))
         assert plan[0]["fault"] in FAULT_KINDS
         FaultPlan.from_config(plan)
+
+
+def test_append_report_writes_one_json_line_per_trial(tmp_path):
+    import json
+
+    from trees.trial import append_report
+
+    path = tmp_path / "trials.jsonl"
+    append_report(path, "full", report(True, 3))
+    append_report(path, "guard_off", report(False, 4))
+    rows = [json.loads(line) for line in path.read_text().splitlines()]
+    assert [(r["configuration"], r["seed"], r["success"]) for r in rows] == [("full", 3, True), ("guard_off", 4, False)]
+    assert rows[1]["failure_kinds"] == {"grasp/slip": 1}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def _error(message: str) -> int:
@@ -13,8 +14,6 @@ def _error(message: str) -> int:
 
 def cmd_trial(args: argparse.Namespace) -> int:
     """Handler of `soma trial`."""
-    from pathlib import Path
-
     if args.trials < 1:
         return _error(f"--trials must be >= 1, got {args.trials}")
     if args.jobs < 1:
@@ -24,7 +23,8 @@ def cmd_trial(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from trees.mission import MissionError
-    from trees.trial import ABLATIONS, TrialSpec, format_tables, run_trials, success_line, summarize
+    from trees.trial import (ABLATIONS, TrialSpec, append_report, format_tables, run_trials, success_line,
+                             summarize)
     from trees.wiring import build_run
 
     try:
@@ -37,7 +37,13 @@ def cmd_trial(args: argparse.Namespace) -> int:
         specs = [TrialSpec(args.mission, args.seed + i, dict(ABLATIONS[name]), args.faults)
                  for i in range(args.trials)]
         bar = tqdm(total=len(specs), desc=name, file=sys.stderr, unit="trial")
-        reports = run_trials(specs, args.jobs, progress=lambda _r, bar=bar: bar.update(1))
+
+        def progress(report, bar=bar, name=name) -> None:
+            bar.update(1)
+            if args.reports:
+                append_report(args.reports, name, report)
+
+        reports = run_trials(specs, args.jobs, progress=progress)
         bar.close()
         stats.append(summarize(name, reports))
     print(format_tables(stats))
@@ -62,4 +68,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     trial.add_argument("--jobs", type=int, default=1, metavar="K", help="worker processes (default 1)")
     trial.add_argument("--ablations", action="store_true",
                        help="also run exact planner / guard off / recovery off")
+    trial.add_argument("--reports", type=Path, default=None, metavar="FILE",
+                       help="append one JSON line per finished trial (configuration, seed, outcome, failures, "
+                            "remedies) to FILE, as each trial ends, so a crash loses nothing")
     trial.set_defaults(func=cmd_trial)
