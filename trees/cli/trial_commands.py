@@ -23,8 +23,15 @@ def cmd_trial(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from trees.mission import MissionError
-    from trees.trial import (ABLATIONS, TrialSpec, append_report, format_tables, run_trials, success_line,
-                             summarize)
+    from trees.trial import (
+        ABLATIONS,
+        TrialSpec,
+        append_report,
+        format_tables,
+        run_trials,
+        success_line,
+        summarize,
+    )
     from trees.wiring import build_run
 
     try:
