@@ -65,6 +65,24 @@ class CameraObserver:
         centres = pose[:3, :3] @ model.cell_centers().T + pose[:3, 3:4]
         return PieceObservation(letter, centres.T, check.fit.covariance, self.layout.cube_size)
 
+    def check_assembly(self, views: list[View], placed: list[tuple[str, np.ndarray]]) -> list:
+        """Every placed piece (letter, planned cube centres in the base frame) checked against its plan in one
+        pass: `skills.perception.verification.PieceInPlace` per piece, in the given order (a piece whose planned
+        centres fit no lattice rotation is left out)."""
+        from skills.perception.verification import check_assembly
+        from skills.perception.views import DepthView
+
+        poses = []
+        for letter, centres in placed:
+            pose = planned_pose(self.models[letter].cell_centers(), np.asarray(centres, dtype=float))
+            if pose is not None:
+                poses.append((letter, pose))
+        depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
+        try:
+            return check_assembly(depth_views, poses, layout=self.layout, seed=self.seed)
+        except (ValueError, RuntimeError):
+            return []
+
 
 def assembly_area(layout: CellLayout, margin: float = 0.01) -> tuple[tuple[float, float], tuple[float, float]]:
     """The assembly's footprint on the table with its fixture (low xy, high xy), widened by `margin`."""

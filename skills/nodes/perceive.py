@@ -183,11 +183,14 @@ class Perceive(_Look):
 
 @register_node
 class Verify(_Look):
-    """Looks at the assembly and checks that the last placed piece fills its cells within tolerance."""
+    """Looks at the assembly and checks the whole of it: the last placed piece fills its cells within tolerance,
+    and every piece placed before it is still in its cells (one `misplaced` symptom per piece off, worst first)."""
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("tolerance", float, 0.006, unit="m", doc="largest cube-centre error accepted"),
         Param("oblique", bool, True, doc="add an oblique view of the assembly to the top view"),
+        Param("seen_through", float, 0.5, doc="fraction of an earlier piece's visible planned surface the views "
+                                              "may see through before it counts as gone from its cells"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, MAP_IO, FAILURES_IO)
 
@@ -224,18 +227,48 @@ class Verify(_Look):
                 obs = observe_placed(views, last.letter, expected, np.array(others).reshape(-1, 3))
             else:
                 obs = next((o for o in cell.observer.observe(views, (last.letter,)) if o.letter == last.letter), None)
+            earlier = self._earlier_pieces_off(views, table_z)
         except RuntimeError as exc:
             report(self, "camera_no_data", f"verification failed: {exc}", last.letter)
             return FAILURE
+        off = list(earlier)
         if obs is None:
-            report(self, "misplaced", f"piece {last.letter} is not seen in the assembly", last.letter)
-            return FAILURE
-        got = np.asarray(obs.cube_centres)
-        error = float(np.max(np.min(np.linalg.norm(expected[:, None] - got[None], axis=2), axis=1)))
-        if error > self.params["tolerance"]:
-            report(self, "misplaced", f"piece {last.letter} is {1000 * error:.1f} mm off its cells", last.letter)
-            return FAILURE
-        return SUCCESS
+            off.append((float("inf"), last.letter, f"piece {last.letter} is not seen in the assembly"))
+        else:
+            got = np.asarray(obs.cube_centres)
+            error = float(np.max(np.min(np.linalg.norm(expected[:, None] - got[None], axis=2), axis=1)))
+            if error > self.params["tolerance"]:
+                off.append((error, last.letter, f"piece {last.letter} is {1000 * error:.1f} mm off its cells"))
+        if not off:
+            return SUCCESS
+        # One symptom per piece off its cells, worst first; the worst stays the pending one Recover handles.
+        off.sort(key=lambda item: -item[0])
+        failures = [report(self, "misplaced", message, letter) for _, letter, message in off]
+        self.read("failures").pending = failures[0]
+        return FAILURE
+
+    def _earlier_pieces_off(self, views, table_z: float | None) -> list[tuple[float, str, str]]:
+        """(how far, letter, message) for each piece placed before the last that is no longer in its cells: a
+        fit off by more than the tolerance, or, when nothing of it is left to fit, a planned surface the views
+        see through (a piece the ones above it hide is neither)."""
+        cell, assembly = cell_of(self), self.read("assembly")
+        check_assembly = getattr(cell.observer, "check_assembly", None)
+        if check_assembly is None or len(assembly.placed) < 2:
+            return []
+        placed = [(p.letter, np.array([assembly_point(cell.layout, c, table_z) for c in p.cells]))
+                  for p in assembly.placed]
+        off = []
+        for check in check_assembly(views, placed)[:-1]:
+            if not check.out_of_place(self.params["tolerance"], self.params["seen_through"]):
+                continue
+            if check.worst_cube_error is not None:
+                off.append((check.worst_cube_error, check.letter, f"piece {check.letter} (placed earlier) is "
+                            f"{1000 * check.worst_cube_error:.1f} mm off its cells"))
+            else:
+                off.append((0.012 + check.seen_through_fraction, check.letter,
+                            f"piece {check.letter} (placed earlier) is not in its cells: the views see through "
+                            f"{100 * check.seen_through_fraction:.0f} % of its visible surface (moved > 12 mm)"))
+        return off
 
 
 # Where the calibration chessboard lies (m, base frame: the centre of its inner-corner grid). The simulator's

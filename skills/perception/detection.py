@@ -23,6 +23,7 @@ from skills.perception.registration import ModelFit, RegistrationSettings, regis
 from skills.perception.rigid import apply, invert
 from skills.perception.segmentation import Segment, segment_objects, split_by_color
 from skills.perception.table_plane import Plane, fit_table_plane, split_table
+from skills.perception.verification import surface_agreement
 from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT, Stand
 
@@ -98,23 +99,7 @@ def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView]) -
     # Render-and-compare: of the model points some camera should see (in its image, facing it, nothing
     # observed in front of them), the fraction where the camera saw a surface at that depth rather than
     # through it. A wrong hypothesis puts cubes where a camera sees the table behind.
-    surface = apply(pose, model.surface[::3])
-    normals = model.normals[::3] @ pose[:3, :3].T
-    matched = violated = 0
-    for view in views:
-        local = apply(invert(view.camera_to_base), surface)
-        facing = np.einsum("ij,ij->i", normals, view.camera_to_base[:3, 3] - surface) > 0
-        k = view.intrinsics
-        z = local[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = np.round(k.fx * local[:, 0] / z + k.cx).astype(int, copy=False)
-            v = np.round(k.fy * local[:, 1] / z + k.cy).astype(int, copy=False)
-        inside = facing & (z > 0) & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
-        observed = view.depth[v[inside], u[inside]]
-        expected = z[inside]
-        seen = observed > 0
-        matched += int(np.count_nonzero(seen & (np.abs(observed - expected) < _DEPTH_MATCH)))
-        violated += int(np.count_nonzero(seen & (observed > expected + _DEPTH_MATCH)))
+    matched, violated = surface_agreement(model, pose, views, _DEPTH_MATCH)
     return matched / max(1, matched + violated)
 
 

@@ -157,25 +157,64 @@ def _vote_free_space(origin, direction, start, stop, s, settings: OccupancySetti
         np.add.at(votes, tuple(index.T), settings.step)
 
 
-def check_placement(
-    views: Sequence[DepthView], letter: str, planned_pose: np.ndarray, other_cells: Iterable[Cell] = (),
-    layout: CellLayout = DEFAULT_LAYOUT, frame: np.ndarray | None = None,
-    registration: RegistrationSettings | None = None, search_margin: float = 0.012, max_points: int = 1500,
-    seed: int = 0, other_centres: np.ndarray | None = None,
-) -> PlacementCheck:
-    """Register the placed piece's model, starting from its planned pose, to the points near its planned cubes
-    (within `search_margin`, so a slipped piece is still found), leaving out the table, the fixture and the
-    surfaces of the pieces already in `other_cells` (figure cells) or at `other_centres` (base-frame cube
-    centres, for an assembly whose cells are spaced wider than a cube), and compare the result with the plan."""
-    model = piece_model(letter, layout.cube_size)
-    s = layout.cube_size
+@dataclass(frozen=True)
+class PieceInPlace:
+    """One placed piece checked against its planned pose: the fit (None when too little of it is seen to
+    register), its worst cube-centre error against the plan (m, None without a fit), and how many of the
+    planned surface points some view should see agree with the depth there or lie in front of a deeper return
+    (the camera sees through where the piece should be)."""
+
+    letter: str
+    fit: ModelFit | None
+    worst_cube_error: float | None
+    surface_seen: int
+    surface_seen_through: int
+
+    @property
+    def seen_through_fraction(self) -> float:
+        """Of the planned surface a view could judge, the fraction the views see through (0 when none)."""
+        judged = self.surface_seen + self.surface_seen_through
+        return self.surface_seen_through / judged if judged else 0.0
+
+    def out_of_place(self, tolerance: float, seen_through: float = 0.5, min_seen_through: int = 30) -> bool:
+        """Whether the piece is off its cells: its fit is more than `tolerance` off the plan, or, with nothing
+        left to fit, at least `seen_through` of its visible planned surface (and `min_seen_through` points:
+        fewer is the noise at depth edges) is seen through. A piece the pieces above it hide is neither."""
+        if self.worst_cube_error is not None:
+            return self.worst_cube_error > tolerance
+        return self.surface_seen_through >= min_seen_through and self.seen_through_fraction >= seen_through
+
+
+@dataclass(frozen=True)
+class _AssemblyPoints:
+    points: np.ndarray
+    in_figure: np.ndarray
+
+
+def _assembly_points(views: Sequence[DepthView], layout: CellLayout, frame: np.ndarray | None) -> _AssemblyPoints:
     frame = figure_frame(views, layout) if frame is None else frame
     points = np.concatenate([view_points(v, 2)[0] for v in views])
+    return _AssemblyPoints(points, apply(invert(frame), points))
+
+
+def _fit_placed(
+    cloud: _AssemblyPoints, letter: str, planned_pose: np.ndarray, layout: CellLayout, other_cells: Iterable[Cell],
+    other_centres: np.ndarray | None, registration: RegistrationSettings | None, search_margin: float,
+    max_points: int, seed: int,
+) -> tuple[ModelFit, np.ndarray]:
+    # Register the model from its planned pose to the points near its planned cubes, with the table, the
+    # fixture and the other pieces' cubes left out. Returns the fit and the points it was given.
+    model = piece_model(letter, layout.cube_size)
+    s = layout.cube_size
+    # Only the points in the planned cubes' bounding box can be near them: crop first (a view has ~10^5).
+    corners = apply(planned_pose, model.cell_centers())
+    reach = s / 2 + search_margin
+    box = np.all((cloud.points >= corners.min(axis=0) - reach) & (cloud.points <= corners.max(axis=0) + reach), axis=1)
+    points, in_figure = cloud.points[box], cloud.in_figure[box]
     local = apply(invert(planned_pose), points)
     near = np.zeros(len(points), dtype=bool)
     for centre in model.cell_centers():
         near |= np.all(np.abs(local - centre) <= s / 2 + search_margin, axis=1)
-    in_figure = apply(invert(frame), points)
     # Above the table, and not on the fixture along the figure's -x and -y sides.
     keep = near & (in_figure[:, 2] > 0.002) & np.all(in_figure[:, :2] > 0.001, axis=1)
     for cell in other_cells:
@@ -188,7 +227,81 @@ def check_placement(
     if len(selected) > max_points:
         selected = selected[np.random.default_rng(seed).choice(len(selected), max_points, replace=False)]
     settings = registration or RegistrationSettings(correspondence_distance=search_margin)
-    fit = register_to_model(selected, model, planned_pose, settings)
+    return register_to_model(selected, model, planned_pose, settings), selected
+
+
+def check_placement(
+    views: Sequence[DepthView], letter: str, planned_pose: np.ndarray, other_cells: Iterable[Cell] = (),
+    layout: CellLayout = DEFAULT_LAYOUT, frame: np.ndarray | None = None,
+    registration: RegistrationSettings | None = None, search_margin: float = 0.012, max_points: int = 1500,
+    seed: int = 0, other_centres: np.ndarray | None = None,
+) -> PlacementCheck:
+    """Register the placed piece's model, starting from its planned pose, to the points near its planned cubes
+    (within `search_margin`, so a slipped piece is still found), leaving out the table, the fixture and the
+    surfaces of the pieces already in `other_cells` (figure cells) or at `other_centres` (base-frame cube
+    centres, for an assembly whose cells are spaced wider than a cube), and compare the result with the plan."""
+    model = piece_model(letter, layout.cube_size)
+    cloud = _assembly_points(views, layout, frame)
+    fit, _ = _fit_placed(cloud, letter, planned_pose, layout, other_cells, other_centres, registration,
+                         search_margin, max_points, seed)
     position_error = float(np.linalg.norm(fit.pose[:3, 3] - planned_pose[:3, 3]))
     rotation_error = symmetric_rotation_error(model, planned_pose[:3, :3], fit.pose[:3, :3])
     return PlacementCheck(model.letter, fit, position_error, rotation_error)
+
+
+def check_assembly(
+    views: Sequence[DepthView], placed: Sequence[tuple[str, np.ndarray]], layout: CellLayout = DEFAULT_LAYOUT,
+    frame: np.ndarray | None = None, search_margin: float = 0.012, max_points: int = 600, seed: int = 0,
+    min_fit_points: int = 30, min_inlier_fraction: float = 0.5, min_coverage: float = 0.75,
+) -> list[PieceInPlace]:
+    """Check every placed piece (letter, planned model -> base pose) of an assembly in one pass over the views:
+    each is registered from its planned pose with the other pieces' planned cubes masked out, and its planned
+    surface is compared with the depth the views saw (render and compare), so that a piece knocked far out of
+    its cells (nothing left to fit) is told apart from one the pieces above it hide."""
+    cloud = _assembly_points(views, layout, frame)
+    out = []
+    for index, (letter, pose) in enumerate(placed):
+        model = piece_model(letter, layout.cube_size)
+        others = [apply(p, piece_model(k, layout.cube_size).cell_centers())
+                  for j, (k, p) in enumerate(placed) if j != index]
+        other_centres = np.concatenate(others) if others else None
+        fit, _ = _fit_placed(cloud, letter, pose, layout, (), other_centres, None, search_margin, max_points, seed)
+        trusted = fit.num_points >= min_fit_points and fit.inlier_fraction >= min_inlier_fraction
+        if trusted:
+            # A fit to the slivers of the neighbours and the fixture left near an empty place sits where the
+            # views see through its surface: that is no fit of this piece.
+            fit_seen, fit_through = surface_agreement(model, fit.pose, views)
+            trusted = fit_seen >= min_coverage * max(1, fit_seen + fit_through)
+        worst = None
+        if trusted:
+            planned = apply(pose, model.cell_centers())
+            got = apply(fit.pose, model.cell_centers())
+            worst = float(np.max(np.min(np.linalg.norm(planned[:, None] - got[None], axis=2), axis=1)))
+        seen, through = surface_agreement(model, pose, views)
+        out.append(PieceInPlace(letter, fit if trusted else None, worst, seen, through))
+    return out
+
+
+def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], tolerance: float = 0.005,
+                      subsample: int = 3) -> tuple[int, int]:
+    """Render and compare: of the model points (at `pose`) each view should see (in its image, facing it), how
+    many the views saw at that depth (within `tolerance` along the ray) and how many they saw through (a return
+    from farther away). Points with something nearer in front of them count as neither (hidden)."""
+    surface = apply(pose, model.surface[::subsample])
+    normals = model.normals[::subsample] @ pose[:3, :3].T
+    matched = violated = 0
+    for view in views:
+        local = apply(invert(view.camera_to_base), surface)
+        facing = np.einsum("ij,ij->i", normals, view.camera_to_base[:3, 3] - surface) > 0
+        k = view.intrinsics
+        z = local[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.round(k.fx * local[:, 0] / z + k.cx).astype(int, copy=False)
+            v = np.round(k.fy * local[:, 1] / z + k.cy).astype(int, copy=False)
+        inside = facing & (z > 0) & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+        observed = view.depth[v[inside], u[inside]]
+        expected = z[inside]
+        seen = observed > 0
+        matched += int(np.count_nonzero(seen & (np.abs(observed - expected) < tolerance)))
+        violated += int(np.count_nonzero(seen & (observed > expected + tolerance)))
+    return matched, violated
