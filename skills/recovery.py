@@ -64,8 +64,20 @@ class RecoveryBudget:
     """How many times a remedy may be repeated before escalating."""
 
     per_piece: int = 4  # attempts on one piece before asking the operator
-    per_run: int = 40  # failures in a run before giving up
+    per_run: int = 40  # failures handled in a run before giving up
     operator_available: bool = True
+    sequence: int = 3  # no-legal-placement failures among the last SEQUENCE_WINDOW before asking the operator
+    take_outs: int = 2  # times one piece is taken out and placed again before asking the operator
+
+
+SEQUENCE_WINDOW = 10  # failures: repeated sequence failures this close together mean looking again does not help
+
+
+def _counts_for_piece(f: Failure, failure: Failure) -> bool:
+    # A piece not seen by a look that went on with the others (Perceive's non-fatal report) was never a
+    # remedy's attempt on that piece, so it spends none of its budget.
+    non_fatal_miss = f.category is FailureCategory.PERCEPTION and f.kind == "missed"
+    return failure.piece is not None and f.piece == failure.piece and not non_fatal_miss
 
 
 def classify(symptom: Symptom, time: float) -> Failure:
@@ -98,14 +110,24 @@ def choose_remedy(
     budget: RecoveryBudget = RecoveryBudget(),
     piece_placed: bool = False,
     placements_left: bool = True,
+    handled: int | None = None,
 ) -> Remedy:
-    """The remedy for `failure`, given the run's earlier failures (`history` excludes `failure` itself)."""
-    if len(history) + 1 > budget.per_run:
+    """The remedy for `failure`, given the run's earlier failures (`history` excludes `failure` itself) and
+    how many of them a remedy handled (`handled`, default all: the run's budget counts those)."""
+    if (len(history) if handled is None else handled) + 1 > budget.per_run:
         return Remedy.GIVE_UP
-    same_piece = sum(1 for f in history if failure.piece is not None and f.piece == failure.piece)
+    same_piece = sum(1 for f in history if _counts_for_piece(f, failure))
     remedy = _first_choice(failure, piece_placed)
-    if failure.category is FailureCategory.SEQUENCE and any(f.kind == failure.kind for f in history[-3:]):
-        remedy = Remedy.WAIT_FOR_OPERATOR
+    if failure.category is FailureCategory.SEQUENCE:
+        recent = sum(1 for f in history[-SEQUENCE_WINDOW:] if f.category is FailureCategory.SEQUENCE)
+        if recent + 1 >= budget.sequence:
+            remedy = Remedy.WAIT_FOR_OPERATOR
+    if remedy is Remedy.TAKE_OUT:
+        # Placed again and still found off its cells: the measurement, not the placement, may be what is off.
+        before = sum(1 for f in history if f.piece == failure.piece and f.category is FailureCategory.PLACEMENT
+                     and f.kind == "misaligned")
+        if before + 1 > budget.take_outs:
+            remedy = Remedy.WAIT_FOR_OPERATOR
     if remedy is Remedy.OTHER_PLACEMENT and not placements_left:
         remedy = Remedy.WAIT_FOR_OPERATOR
     if remedy is not Remedy.WAIT_FOR_OPERATOR and same_piece + 1 > budget.per_piece:

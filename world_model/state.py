@@ -63,6 +63,22 @@ class AssemblySection:
         """True when every cell of the figure is filled."""
         return bool(self.figure_cells) and self.occupied >= frozenset(self.figure_cells)
 
+    def resting_on(self, letter: str) -> tuple[str, ...]:
+        """The placed pieces that rest on `letter`, directly or through others, top-down (highest cube first,
+        later placements first among equals): what must come out before `letter` can."""
+        placed = {p.letter: p for p in self.placed}
+        if letter not in placed:
+            return ()
+        order = {p.letter: i for i, p in enumerate(self.placed)}
+        above: set[str] = set()
+        frontier = {letter}
+        while frontier:
+            below_cells = {(x, y, z + 1) for k in frontier for x, y, z in placed[k].cells}
+            frontier = {k for k, p in placed.items() if k != letter and k not in above
+                        and below_cells & set(p.cells)}
+            above |= frontier
+        return tuple(sorted(above, key=lambda k: (-max(c[2] for c in placed[k].cells), -order[k])))
+
     def remove(self, letter: str) -> PlacedPiece | None:
         """Forget a placed piece (it was taken out again); returns it, or None if it was not placed."""
         for i, p in enumerate(self.placed):
@@ -107,6 +123,28 @@ class PiecesSection:
     def set_location(self, letter: str, location: PieceLocation) -> None:
         """Move a known piece to a new location (KeyError for an unknown piece)."""
         self.estimates[letter].location = location
+
+
+def take_out(assembly: AssemblySection, pieces: PiecesSection, letter: str, cube_centres: np.ndarray | None,
+             time: float, position_sigma: float = 0.01, rotation_sigma: float = 0.2) -> PlacedPiece | None:
+    """Un-place `letter` (it was taken back out of the assembly): it leaves `assembly.placed` and, with
+    `cube_centres`, rests ON_TABLE there with a grown covariance (dead reckoning until the next look);
+    without (it was not where it was believed to be), its location is UNKNOWN so the next look searches for it.
+    Returns the placement removed, or None when the piece was not placed."""
+    removed = assembly.remove(letter)
+    if removed is None:
+        return None
+    covariance = np.diag([position_sigma**2] * 3 + [rotation_sigma**2] * 3)
+    prior = pieces.estimates.get(letter)
+    cube_size = prior.cube_size if prior is not None else 0.025
+    if cube_centres is None:
+        centres = prior.cube_centres if prior is not None else np.zeros((0, 3))
+        pieces.estimates[letter] = PieceEstimate(letter, np.asarray(centres, dtype=float), covariance, time,
+                                                 PieceLocation.UNKNOWN, cube_size)
+    else:
+        pieces.estimates[letter] = PieceEstimate(letter, np.asarray(cube_centres, dtype=float).copy(), covariance,
+                                                 time, PieceLocation.ON_TABLE, cube_size)
+    return removed
 
 
 @dataclass

@@ -4,6 +4,11 @@ Both respect the graspable predicate: only placements a top-down transfer can re
 pose after at most two flips on the regrasp stand, with room for the fingers, that leave the rest of the figure
 buildable with the remaining pieces; among those, only the ones that need the fewest flips (a flip costs a pick
 and place). A piece on the stand goes next.
+
+A piece not seen now is planned as `unknown` (it can take any placement later, never the next one), so the build
+goes on while the next looks search for it; when no plan exists even so, each seen piece's rest is doubted in
+turn (a wrong rest estimate is the usual cause: the next look corrects it). Only when every relaxation fails is
+there no legal placement.
 """
 
 from __future__ import annotations
@@ -37,12 +42,38 @@ def stand_piece(grids: dict[str, RestingGrid], layout, table_z: float) -> str | 
     return next((k for k, g in sorted(grids.items()) if on_stand(g, layout, table_z)), None)
 
 
+def relaxations(assembly: AssemblySection, grids: dict[str, RestingGrid], first: str | None,
+                rejected: set | frozenset = frozenset()) -> list[tuple[frozenset[str], str | None, bool, frozenset]]:
+    """(unknown letters, first letter, direct first step, vetoed first steps) to plan with, strictest first:
+    the pieces still to place that are not seen are unknown; then one seen piece (not the one on the stand)
+    whose rest estimate is doubted as well; then, when the piece on the stand cannot go next, another piece
+    first by a direct transfer (the stand is taken, so no flip) while the stand piece waits; last, all of
+    these again without the rejected placements (a rejection was planned from a rest the piece may have left;
+    trying it again costs a plan, the per-piece budget bounds it)."""
+    from world_model.puzzle.pieces import PIECE_LETTERS
+
+    placed = set(assembly.placed_letters)
+    missing = frozenset(k for k in PIECE_LETTERS if k not in placed and k not in grids)
+    variants = [(missing, first, False), *((missing | {k}, first, False) for k in sorted(grids) if k != first)]
+    if first is not None:
+        variants.append((missing, None, True))
+    veto = frozenset(rejected)
+    return [(*v, veto) for v in variants] + ([(*v, frozenset()) for v in variants] if veto else [])
+
+
 def feasible_first_steps(assembly: AssemblySection, grids: dict[str, RestingGrid], layout, rejected) -> list:
     """(letter, cells) first steps that keep a full constrained build possible and need the fewest flips (each
-    flip costs a pick and place); with a piece on the stand, only that piece's."""
+    flip costs a pick and place); with a piece on the stand, only that piece's. Pieces not seen are planned as
+    unknown; if that leaves no step, each seen piece's rest is doubted in turn (`unknown_sets`)."""
     placed = [(p.letter, p.cells) for p in assembly.placed]
     first = stand_piece(grids, layout, layout.table_height)
-    steps = first_steps(assembly.figure_cells, placed, grids, layout, rejected, first_letter=first)
+    steps: list = []
+    for unknown, first_letter, direct, veto in relaxations(assembly, grids, first, rejected):
+        known = {k: g for k, g in grids.items() if k not in unknown}
+        steps = first_steps(assembly.figure_cells, placed, known, layout, veto, first_letter=first_letter,
+                            unknown=unknown, direct_first=direct)
+        if steps:
+            break
     if not steps:
         return steps
     occupied = assembly.occupied
@@ -80,11 +111,20 @@ class ExactPlacement(_Chooser):
         layout = cell_of(self).layout
         placed = [(p.letter, p.cells) for p in assembly.placed]
         first = stand_piece(grids, layout, layout.table_height)
-        order = plan_sequence(assembly.figure_cells, placed, grids, layout, veto=plan.rejected, first_letter=first)
+        order = None
+        sets = relaxations(assembly, grids, first, plan.rejected)
+        for unknown, first_letter, direct, veto in sets:
+            known = {k: g for k, g in grids.items() if k not in unknown}
+            order = plan_sequence(assembly.figure_cells, placed, known, layout, veto=veto,
+                                  first_letter=first_letter, unknown=unknown, direct_first=direct)
+            if order:
+                break
         if not order:
+            unseen = sorted(sets[0][0])
             report(self, "no_legal_placement",
-                   f"no build order (top-down transfers after at most two flips) for the remaining pieces "
-                   f"{sorted(grids)} from their resting poses")
+                   f"no build order (top-down transfers after at most two flips) for the seen pieces "
+                   f"{sorted(grids)} from their resting poses" + (f"; not seen: {', '.join(unseen)}" if unseen else ""),
+                   unseen[0] if len(unseen) == 1 else None)
             return FAILURE
         letter, cells = order[0]
         return self._choose(plan, letter, cells, "exact")
@@ -103,7 +143,7 @@ class ChoosePlacement(_Chooser):
         from world_model.puzzle.action_space import N_ACTIONS, cells_mask, encode
         from world_model.puzzle.completion import pieces_mask
         from world_model.puzzle.figure import CUBE
-        from world_model.puzzle.pieces import piece_by_name
+        from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name
         from world_model.puzzle.rotations import normalize, orientations
 
         assembly, plan = self.read("assembly"), self.read("plan")
@@ -125,7 +165,8 @@ class ChoosePlacement(_Chooser):
             action = encode(letter, orientation, anchor)
             legal[action] = True
             by_action[action] = (letter, cells)
-        remaining = pieces_mask(k for k in grids)
+        # The policy's state holds every piece still to place, seen or not (as in training).
+        remaining = pieces_mask(k for k in PIECE_LETTERS if k not in assembly.placed_letters)
         try:
             actions, q = cell.placement_policy().ranked(cells_mask(assembly.occupied), remaining, -1, legal)
         except (OSError, ValueError, KeyError) as exc:

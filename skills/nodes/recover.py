@@ -1,5 +1,12 @@
 """Recover (classify the pending failure with the taxonomy and carry out the remedy) and WaitForCommand
-(start / stop / retry / abort from the command channel)."""
+(start / stop / retry / abort from the command channel).
+
+Before the remedy Recover makes the gripper safe: a held piece is set down on a free spot; after a grasp
+miss the gripper opens where it is and rises, so a piece caught without the grip sensing it (wedged between
+the fingers) stays where it was instead of being carried off by the next move. Taking a misplaced piece out
+(`skills/nodes/take_out.py`) first lifts the later placements out in reverse order until nothing rests on it
+and the fingers have room, sets each down on the staging area and un-places it in the world model; the normal cycle then perceives, plans and places it again.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +14,17 @@ from typing import ClassVar
 
 import numpy as np
 
-from skills.nodes.base import ASSEMBLY_IN, CELL, FAILURES_IO, OPERATOR_IO, PIECES_IO, PLAN_IO, cell_of
+from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, MAP_IO, OPERATOR_IO, PIECES_IO, PLAN_IO, cell_of
 from skills.nodes.geometry import top_down_pose
-from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, yaw_of
+from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal, yaw_of
+from skills.nodes.take_out import set_down_centres, take_out_order, take_out_plan, take_out_steps
 from skills.recovery import RecoveryBudget, Remedy, choose_remedy
 from trees.engine import Param, Port, StatefulAction, Status, register_node
 from world_model.failures import Failure, FailureCategory
 from world_model.robot.tooling import RG2
-from world_model.state import OperatorCommand, PieceLocation
+from world_model.state import OperatorCommand, PieceLocation, take_out
+
+TAKE_OUT_GRIP_STEP = 3  # index of the grip among take_out_steps: a failure before it leaves the piece in place
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
@@ -44,11 +54,12 @@ class Recover(StatefulAction):
         Param("operator", bool, False, doc="an operator can answer (otherwise waiting means giving up)"),
         Param("stop_wait", float, 2.0, unit="s", doc="wait after an operator stop before trying again"),
     )
-    PORTS: ClassVar[tuple[Port, ...]] = (CELL, FAILURES_IO, PLAN_IO, PIECES_IO, ASSEMBLY_IN, OPERATOR_IO)
+    PORTS: ClassVar[tuple[Port, ...]] = (CELL, FAILURES_IO, PLAN_IO, PIECES_IO, ASSEMBLY_IO, OPERATOR_IO, MAP_IO)
 
     def on_start(self) -> Status:
         """Choose the remedy and start it."""
         cell = cell_of(self)
+        self.giving_up = False
         failures, plan = self.read("failures"), self.read("plan")
         if not cell.recovery:
             return FAILURE
@@ -59,20 +70,111 @@ class Recover(StatefulAction):
             failures.record(failure)
         earlier = failures.history[:-1] if failures.history and failures.history[-1] is failure else failures.history
         budget = RecoveryBudget(self.params["per_piece"], self.params["per_run"], self.params["operator"])
-        self.remedy = choose_remedy(failure, earlier, budget, placements_left=True)
+        self.budget = budget
+        placed = failure.piece is not None and failure.piece in self.read("assembly").placed_letters
+        self.remedy = choose_remedy(failure, earlier, budget, piece_placed=placed, placements_left=True,
+                                    handled=len(failures.remedies))
         failures.remedies.append((self.clock.now(), f"{failure.category.value}/{failure.kind}", self.remedy.value))
         failures.pending = None
+        self.runner = None
+        self.take_out_queue: list[str] = []
+        self.taking_out: tuple | None = None
+        self.resume_at = self.clock.now() + (self.params["stop_wait"] if self.remedy is Remedy.WAIT_AND_RETRY else 0.0)
+        holding = cell.gripper.object_detected()
+        if holding and self.remedy is not Remedy.WAIT_AND_RETRY:
+            self.runner = StepRunner(cell, self._set_down_steps(cell), self.clock.now())
+        elif failure.category is FailureCategory.GRASP and failure.kind == "miss":
+            self.runner = StepRunner(cell, self._release_steps(cell), self.clock.now())
         if self.remedy is Remedy.GIVE_UP:
-            return FAILURE
+            return self._finish_give_up()
         if self.remedy is Remedy.OTHER_PLACEMENT and plan.placement is not None:
             plan.rejected.add((plan.placement.letter, plan.placement.cells))
-        if self.remedy in (Remedy.TAKE_OUT, Remedy.WAIT_FOR_OPERATOR):
+        if self.remedy is Remedy.TAKE_OUT:
+            self.take_out_queue = list(take_out_order(cell.layout, self.read("assembly"), failure.piece,
+                                                      self.read("map").table_z))
+        if self.remedy is Remedy.WAIT_FOR_OPERATOR:
             self.read("operator").waiting_for = "retry"
-        self.runner = None
-        self.resume_at = self.clock.now() + (self.params["stop_wait"] if self.remedy is Remedy.WAIT_AND_RETRY else 0.0)
-        if cell.gripper.object_detected() and self.remedy is not Remedy.WAIT_AND_RETRY:
-            self.runner = StepRunner(cell, self._set_down_steps(cell), self.clock.now())
         return self.on_running()
+
+    def _finish_give_up(self) -> Status:
+        """Giving up: still make the gripper safe first (a release after a miss, a set-down), then FAILURE."""
+        self.giving_up = True
+        return self.on_running() if self.runner is not None else FAILURE
+
+    def _release_steps(self, cell) -> list[Step]:
+        """Open the gripper where it is and rise to the transport height (after a grasp miss the fingers may
+        still hold a piece the sensor does not feel; opening at the pick leaves it where it lay)."""
+        plan, m = self.read("plan"), cell.motion
+        tcp = cell.kin().fk(cell.arm.joint_positions())
+        width = plan.grasp.width if plan.grasp is not None else cell.gripper.width()
+        open_width = min(width + 2 * m.finger_clearance, RG2.stroke_max)
+        high = cell.layout.table_height + m.transport_height
+        return [Step("release", "open", width=open_width),
+                Step("rise", "line", tcp=at_height(tcp, max(high, tcp[2, 3])))]
+
+    def _start_take_out(self, cell) -> Status | None:
+        """Plan and start taking the next queued piece out; None when started or nothing is left, else the
+        status when it cannot be done (the operator must help)."""
+        assembly, pieces = self.read("assembly"), self.read("pieces")
+        table_z = self.read("map").table_z
+        floor = cell.layout.table_height if table_z is None else table_z
+        while self.take_out_queue:
+            letter = self.take_out_queue.pop(0)
+            if letter not in assembly.placed_letters:
+                continue
+            plan = take_out_plan(cell.layout, assembly, letter, table_z)
+            known = [e.cube_centres[:, :2] for k, e in pieces.estimates.items()
+                     if e.location is PieceLocation.ON_TABLE and k != letter and len(e.cube_centres)]
+            occupied = np.concatenate(known) if known else np.zeros((0, 2))
+            spot = free_spot(cell.layout.staging, occupied, margin=0.06)
+            steps = None
+            if plan is not None:
+                q_now = cell.arm.joint_positions()
+                for flip in (False, True):
+                    candidate = take_out_steps(plan, spot, floor, cell.motion, closing_flip=flip)
+                    if joint_goal(cell, candidate[1].tcp, q_now, any_closing_direction=False)[0] is not None:
+                        steps = candidate
+                        break
+            if steps is None:
+                return self._ask_operator(f"no grasp takes {letter} out of the assembly")
+            self.taking_out = (letter, set_down_centres(plan, spot, floor))
+            self.runner = StepRunner(cell, steps, self.clock.now())
+            return None
+        return None
+
+    def _ask_operator(self, why: str) -> Status:
+        """The take-out cannot go on: wait for the operator (FAILURE when none can answer)."""
+        self.take_out_queue = []
+        self.remedy = Remedy.WAIT_FOR_OPERATOR
+        self.read("failures").remedies.append((self.clock.now(), "placement/misaligned", Remedy.WAIT_FOR_OPERATOR.value
+                                               if self.budget.operator_available else Remedy.GIVE_UP.value))
+        self.why = why
+        if not self.budget.operator_available:
+            return FAILURE
+        self.read("operator").waiting_for = "retry"
+        return RUNNING
+
+    def _take_out_ended(self, outcome) -> Status | None:
+        """Book the piece just handled: set down (on the table, dead reckoning), not found at the grip (its
+        location unknown: the next look searches), or left in place when the motion failed before the grip."""
+        letter, centres = self.taking_out
+        self.taking_out = None
+        assembly, pieces = self.read("assembly"), self.read("pieces")
+        if not isinstance(outcome, StepFailure):
+            take_out(assembly, pieces, letter, centres, self.clock.now())
+            return None
+        index = self._failed_index
+        if index < TAKE_OUT_GRIP_STEP:
+            self.take_out_queue = []  # the piece is still in the assembly; the next cycle goes on from there
+            return None
+        take_out(assembly, pieces, letter, None, self.clock.now())
+        self.take_out_queue = []
+        cell = cell_of(self)
+        if cell.gripper.object_detected():
+            self.runner = StepRunner(cell, self._set_down_steps(cell), self.clock.now())
+        else:
+            self.runner = StepRunner(cell, self._release_steps(cell), self.clock.now())
+        return None
 
     def _set_down_steps(self, cell) -> list[Step]:
         """Put a held piece down on a free spot of the staging area at its grasp height."""
@@ -106,15 +208,29 @@ class Recover(StatefulAction):
             if outcome == "running":
                 return RUNNING
             plan.trajectory_length += self.runner.tcp_travel
+            self._failed_index = self.runner.index
             self.runner = None
-            if isinstance(outcome, StepFailure):
+            if self.taking_out is not None:
+                self._take_out_ended(outcome)
+                if self.runner is not None:
+                    return RUNNING
+            elif isinstance(outcome, StepFailure):
                 if outcome.code == "operator_stop" and self.clock.now() - self.resume_at < 30.0:
                     # Still stopped: wait a little longer and set the piece down then.
                     self.resume_at = self.clock.now() + self.params["stop_wait"]
                     return RUNNING
                 return FAILURE
-            if plan.grasp is not None and plan.grasp.letter in self.read("pieces").estimates:
+            elif plan.grasp is not None and plan.grasp.letter in self.read("pieces").estimates \
+                    and self.read("pieces").estimates[plan.grasp.letter].location is PieceLocation.IN_GRIPPER:
                 self.read("pieces").set_location(plan.grasp.letter, PieceLocation.UNKNOWN)
+        if getattr(self, "giving_up", False):
+            return FAILURE
+        if self.take_out_queue:
+            status = self._start_take_out(cell)
+            if status is not None and status is not RUNNING:
+                return status
+            if self.runner is not None:
+                return RUNNING
         if self.clock.now() < self.resume_at - 1e-9:
             return RUNNING
         if self.remedy is Remedy.WAIT_AND_RETRY and cell.gripper.object_detected() and self.runner is None:

@@ -8,6 +8,10 @@ agree with the placed pieces and whose every remaining placement the flips and a
 searches an executable order of each (at most 2^7 states) with the finger-room check as the feasibility hook.
 A piece's flips happen right before its insertion, so the stand is free for every piece but the first step's
 (`first_letter`: the piece already on the stand must go next).
+
+`unknown` letters are pieces not seen now (or whose rest estimate is doubted): they are assumed to reach any
+placement (two flips reach every rest class) and are never the first step, so a build goes on with the pieces
+that are seen while the missing one is searched for (the next cycles look again).
 """
 
 from __future__ import annotations
@@ -51,7 +55,8 @@ def flips_needed(grid: RestingGrid, cells, occupied: frozenset[Cell], layout: Ce
 
 
 def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[str, RestingGrid],
-           layout: CellLayout, veto: frozenset, first_letter: str | None = None) -> list[Step] | None:
+           layout: CellLayout, veto: frozenset, first_letter: str | None = None,
+           unknown: frozenset[str] = frozenset(), direct_first: bool = False) -> list[Step] | None:
     dead: set[int] = set()
 
     def dfs(done: int, occ: frozenset[Cell]) -> list[Step] | None:
@@ -61,13 +66,16 @@ def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[s
             return None
         occ_mask = board.mask_of(occ)
         for i, (letter, cells) in enumerate(steps):
-            if done >> i & 1 or (done == 0 and ((letter, cells) in veto or first_letter not in (None, letter))):
+            if done >> i & 1 or (done == 0 and ((letter, cells) in veto or first_letter not in (None, letter)
+                                                or letter in unknown)):
                 continue
             pid = board.id_of_cells(letter, cells)
             if pid is None or not board.buildable_now(pid, occ_mask):
                 continue
-            if not transfer_chains(grids[letter].cells, cells, occ, layout, MAX_FLIPS):
-                continue
+            if letter not in unknown:
+                chains = transfer_chains(grids[letter].cells, cells, occ, layout, MAX_FLIPS)
+                if not chains or (done == 0 and direct_first and chains[0]):
+                    continue
             rest = dfs(done | 1 << i, occ | frozenset(cells))
             if rest is not None:
                 return [(letter, cells), *rest]
@@ -78,12 +86,13 @@ def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[s
 
 
 def candidate_solutions(figure_cells: Iterable[Cell], placed: Iterable[Step],
-                        grids: Mapping[str, RestingGrid], layout: CellLayout | None = None) -> list[list[Step]]:
+                        grids: Mapping[str, RestingGrid], layout: CellLayout | None = None,
+                        unknown: frozenset[str] = frozenset()) -> list[list[Step]]:
     """The remaining steps of every solution that keeps the placed pieces and that flips (with a layout) and
-    quarter turns can reach."""
+    quarter turns can reach (any placement for an `unknown` letter)."""
     figure = tuple(sorted(tuple(c) for c in figure_cells))
     placed_set = {(k, tuple(sorted(c))) for k, c in placed}
-    shapes = {k: reachable_shapes(g, layout) for k, g in grids.items()}
+    shapes = {k: reachable_shapes(g, layout) for k, g in grids.items() if k not in unknown}
     out = []
     for sol in _solutions_with_shapes(figure):
         rest = []
@@ -91,7 +100,7 @@ def candidate_solutions(figure_cells: Iterable[Cell], placed: Iterable[Step],
         for letter, cells, shape in sol:
             if (letter, cells) in placed_set:
                 continue
-            if letter not in shapes or shape not in shapes[letter]:
+            if letter not in unknown and (letter not in shapes or shape not in shapes[letter]):
                 ok = False
                 break
             rest.append((letter, cells))
@@ -108,15 +117,18 @@ def _solutions_with_shapes(figure: tuple[Cell, ...]) -> tuple[tuple[tuple[str, t
 
 def plan_sequence(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
                   layout: CellLayout, veto: set | frozenset = frozenset(),
-                  first_letter: str | None = None) -> list[Step] | None:
-    """An executable order of transfers of the pieces in `grids` filling the rest of the figure after the
-    `placed` (letter, cells) steps, or None; its first step avoids the `veto` (letter, cells) pairs and, when
-    given, moves `first_letter`."""
+                  first_letter: str | None = None, unknown: frozenset[str] = frozenset(),
+                  direct_first: bool = False) -> list[Step] | None:
+    """An executable order of transfers of the pieces in `grids` and the `unknown` letters filling the rest of
+    the figure after the `placed` (letter, cells) steps, or None; its first step avoids the `veto` (letter,
+    cells) pairs, moves a piece that is not `unknown`, when given moves `first_letter`, and with
+    `direct_first` needs no flip (the stand is taken)."""
     placed = [(k, tuple(sorted(c))) for k, c in placed]
     board = board_of(tuple(figure_cells))
     occupied = frozenset(c for _, cells in placed for c in cells)
-    for rest in candidate_solutions(figure_cells, placed, grids, layout):
-        order = _order(rest, occupied, board, grids, layout, frozenset(veto), first_letter)
+    unknown = frozenset(unknown)
+    for rest in candidate_solutions(figure_cells, placed, grids, layout, unknown):
+        order = _order(rest, occupied, board, grids, layout, frozenset(veto), first_letter, unknown, direct_first)
         if order is not None:
             return order
     return None
@@ -124,18 +136,23 @@ def plan_sequence(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: M
 
 def first_steps(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
                 layout: CellLayout, veto: set | frozenset = frozenset(), limit: int = 64,
-                first_letter: str | None = None) -> list[Step]:
+                first_letter: str | None = None, unknown: frozenset[str] = frozenset(),
+                direct_first: bool = False) -> list[Step]:
     """Distinct next steps that start some executable completion (at most `limit` solutions examined in
-    full), for a chooser to pick among; only steps of `first_letter` when given."""
+    full), for a chooser to pick among; only steps of `first_letter` when given, never of an `unknown` one,
+    with `direct_first` only steps that need no flip."""
     placed = [(k, tuple(sorted(c))) for k, c in placed]
     board = board_of(tuple(figure_cells))
     occupied = frozenset(c for _, cells in placed for c in cells)
+    unknown = frozenset(unknown)
     found: dict[Step, None] = {}
     examined = 0
-    for rest in candidate_solutions(figure_cells, placed, grids, layout):
-        starts = [s for s in rest if s not in found and s not in veto and first_letter in (None, s[0])]
+    for rest in candidate_solutions(figure_cells, placed, grids, layout, unknown):
+        starts = [s for s in rest if s not in found and s not in veto and first_letter in (None, s[0])
+                  and s[0] not in unknown]
         for start in starts:
-            order = _order([start, *[s for s in rest if s != start]], occupied, board, grids, layout, frozenset())
+            order = _order([start, *[s for s in rest if s != start]], occupied, board, grids, layout, frozenset(),
+                           unknown=unknown, direct_first=direct_first)
             if order is not None and order[0] == start:
                 found[start] = None
         examined += 1

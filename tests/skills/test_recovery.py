@@ -44,7 +44,35 @@ def test_repeated_failures_escalate_to_the_operator_then_give_up():
     assert choose_remedy(f("no_ik"), [f("no_ik", "V")] * 40) is Remedy.GIVE_UP
 
 
-def test_no_legal_placement_looks_again_once_then_escalates():
+def test_no_legal_placement_looks_again_twice_then_escalates():
     first = f("no_legal_placement", None)
+    alone = RecoveryBudget(operator_available=False)
     assert choose_remedy(first, []) is Remedy.REPERCEIVE
-    assert choose_remedy(first, [first], RecoveryBudget(operator_available=False)) is Remedy.GIVE_UP
+    assert choose_remedy(first, [first], alone) is Remedy.REPERCEIVE
+    assert choose_remedy(first, [first, f("grasp_empty")], alone) is Remedy.REPERCEIVE
+    assert choose_remedy(first, [first, f("grasp_empty"), first], alone) is Remedy.GIVE_UP
+    assert choose_remedy(first, [first, first], RecoveryBudget()) is Remedy.WAIT_FOR_OPERATOR
+    # Far apart (ten other failures between), a sequence failure is a fresh situation: look again.
+    assert choose_remedy(first, [first, first, *[f("grasp_empty", "T")] * 10], alone) is Remedy.REPERCEIVE
+
+
+def test_a_look_that_went_on_without_a_piece_spends_none_of_its_budget():
+    missed = f("piece_not_seen", "V")
+    assert choose_remedy(f("grasp_empty", "V"), [missed] * 6) is Remedy.REGRASP
+    assert choose_remedy(f("grasp_empty", "V"), [f("grasp_empty", "V")] * 4) is Remedy.WAIT_FOR_OPERATOR
+
+
+def test_the_run_budget_counts_handled_failures():
+    history = [f("piece_not_seen", "V")] * 45
+    assert choose_remedy(f("grasp_empty", "T"), history, handled=3) is Remedy.REGRASP
+    assert choose_remedy(f("grasp_empty", "T"), history) is Remedy.GIVE_UP
+
+
+def test_a_misplaced_piece_is_taken_out_twice_then_the_operator_decides():
+    misplaced = f("misplaced", "L")
+    assert choose_remedy(misplaced, [], piece_placed=True) is Remedy.TAKE_OUT
+    assert choose_remedy(misplaced, [misplaced], piece_placed=True) is Remedy.TAKE_OUT
+    assert choose_remedy(misplaced, [misplaced] * 2, piece_placed=True) is Remedy.WAIT_FOR_OPERATOR
+    assert choose_remedy(misplaced, [f("misplaced", "T")] * 2, piece_placed=True) is Remedy.TAKE_OUT
+    # Not in the assembly (it fell off on the way in): find it again.
+    assert choose_remedy(misplaced, [], piece_placed=False) is Remedy.REPERCEIVE
