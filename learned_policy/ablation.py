@@ -4,8 +4,8 @@ evaluated greedily at level 3; mean and worst over seeds, with Wilson intervals 
 Arms, each adding one thing to the previous: plain DQN without the mask (illegal actions end the episode
 with the `invalid` penalty), + legal-action mask, + curriculum, then the head compared (flat -> the
 paper's split Q_ori + Q_pos -> our cells head -> the afterstate network); the cells head and the
-afterstate network also with exact-planner demonstrations (DQfD; the cells head also with the
-consistent agent-mode demonstrator). Arms without demonstrations are the
+afterstate network also with exact-planner demonstrations (DQfD; both also with the consistent
+agent-mode demonstrator, the cells head also with DQfD's pre-training phase on them). Arms without demonstrations are the
 pure-RL results. Every arm uses the gravity-symmetry replay augmentation of FAST_PRESET.
 """
 
@@ -32,8 +32,13 @@ ARMS: dict[str, DQNConfig] = {
     "cells-head": replace(_BASE, head="cells"),
     "cells+demos": replace(_BASE, head="cells", demo_episodes=2000),
     "cells+consistent-demos": replace(_BASE, head="cells", demo_episodes=2000, demonstrator="consistent"),
+    # Session 3's recipe at ablation scale: DQfD pre-training on consistent demonstrations, then RL.
+    "cells+consistent-pretrain": replace(_BASE, head="cells", demo_episodes=2000, demonstrator="consistent",
+                                         pretrain_updates=2000, batch_size=128, epsilon_start=0.1,
+                                         epsilon_decay_episodes=2000),
     "afterstate": replace(AFTERSTATE_PRESET, demo_episodes=0),
     "afterstate+demos": replace(AFTERSTATE_PRESET, demo_episodes=2000),
+    "afterstate+consistent-demos": replace(AFTERSTATE_PRESET, demo_episodes=2000, demonstrator="consistent"),
 }
 EVAL_SEED = 1
 

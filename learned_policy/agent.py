@@ -49,6 +49,7 @@ class DQNConfig:
     demo_loss_weight: float = 1.0
     demo_margin_rows: int = 0            # > 0: the margin loss uses at most this many demo rows per batch
     demonstrator: str = "random"         # agent mode: "random" or "consistent" (demonstrations.py)
+    pretrain_updates: int = 0            # DQfD pre-training: updates on demonstration batches before acting
     curriculum: bool = True
     promote_threshold: float = 0.9
     promote_window: int = 200

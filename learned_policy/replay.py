@@ -53,14 +53,21 @@ class PrioritizedReplay:
             self.is_demo[slot] = as_demo
             self.size = max(self.size, slot + 1)
 
-    def sample(self, batch_size: int, beta: float) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
-        """Indices, the columns at those indices, and normalised importance-sampling weights."""
-        p = self.priority[: self.size] ** self.alpha
+    def sample(self, batch_size: int, beta: float,
+               demo_only: bool = False) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+        """Indices, the columns at those indices, and normalised importance-sampling weights.
+
+        demo_only: sample among the demonstrations only (DQfD's pre-training phase).
+        """
+        size = self.n_demo if demo_only else self.size
+        if size == 0:
+            raise ValueError("cannot sample from an empty replay" + (" (no demonstrations)" if demo_only else ""))
+        p = self.priority[:size] ** self.alpha
         cum = np.cumsum(p)
         idx = np.searchsorted(cum, self.rng.random(batch_size) * cum[-1], side="right")
-        idx = np.minimum(idx, self.size - 1)
+        idx = np.minimum(idx, size - 1)
         prob = p[idx] / cum[-1]
-        weights = (self.size * prob) ** (-beta)
+        weights = (size * prob) ** (-beta)
         weights /= weights.max()
         return idx, {name: col[idx] for name, col in self.data.items()}, weights.astype(np.float32)
 

@@ -1,6 +1,10 @@
 """The training loop (one function, CleanRL style): masked double DQN with prioritized replay, curriculum,
 optional exact-planner demonstrations, periodic greedy validation, checkpoints and a metrics file.
 
+With `DQNConfig.pretrain_updates` > 0 the run starts with DQfD's pre-training phase: that many updates
+(TD + large-margin loss) on batches of demonstrations only, before the first environment step; the
+wall-clock budget counts demonstration making and pre-training.
+
 Model selection: every `validate_every_s` seconds the greedy policy plays `validate_episodes` episodes
 at level 3 (agent mode: at each of L1, L2 and L3, scored by the worst) on validation seeds (disjoint
 from the evaluation seeds of `soma eval`); the best is kept as `best.pt`, the last as `last.pt`.
@@ -78,6 +82,9 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
     out.mkdir(parents=True, exist_ok=True)
     (out / "validation.csv").write_text("episode,env_steps,updates,wall_s,level,validation_success,by_level\n")
     rng = np.random.default_rng(settings.seed)
+    # The budget includes making the demonstrations.
+    start = time.monotonic()
+    deadline = start + 60.0 * settings.minutes
     agent = MaskedDQN(cfg, settings.mask, seed=settings.seed)
     replay = PrioritizedReplay(cfg.buffer_size, REPLAY_COLUMNS, alpha=cfg.per_alpha, seed=settings.seed)
     if cfg.demo_episodes > 0:
@@ -89,8 +96,6 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
     env = SomaAssemblyEnv(order=settings.order, level=curriculum.level, mask=settings.mask,
                           reward=settings.reward)
     bits, pieces = action_tables().bits, action_tables().piece
-    start = time.monotonic()
-    deadline = start + 60.0 * settings.minutes
     next_validation = start + settings.validate_every_s
     best_validation, steps, update_credit = -1.0, 0, 0.0
     rows: list[dict] = []
@@ -103,6 +108,41 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
         from tqdm import tqdm
 
         bar = tqdm(total=int(60 * settings.minutes), unit="s", desc=f"train {settings.order}")
+
+    def validate_and_save(episode: int) -> float:
+        """Greedy validation, last.pt always, best.pt when it is the best so far; returns the score."""
+        nonlocal best_validation, next_validation
+        now = time.monotonic()
+        by_level = _validate(agent, settings)
+        rate = min(by_level.values())
+        meta_now = {**meta, "episodes": episode, "env_steps": steps, "updates": agent.updates,
+                    "wall_s": now - start, "validation_success": rate, "level": curriculum.level}
+        save_checkpoint(last_path, agent.online, cfg, settings.mask, settings.order, meta_now)
+        if rate >= best_validation:
+            best_validation = rate
+            save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order, meta_now)
+        with (out / "validation.csv").open("a") as log:
+            levels = " ".join(f"L{k}={v:.4f}" for k, v in by_level.items())
+            log.write(f"{episode},{steps},{agent.updates},{now - start:.1f},{curriculum.level},{rate:.4f},"
+                      f"{levels}\n")
+        next_validation = time.monotonic() + settings.validate_every_s
+        return rate
+
+    # DQfD's pre-training phase: learn from the demonstrations alone before the first environment step,
+    # so exploration starts from the demonstrator's ranking instead of from noise.
+    while agent.updates < cfg.pretrain_updates and replay.n_demo and time.monotonic() < deadline:
+        idx, batch, weights = replay.sample(cfg.batch_size, cfg.per_beta_start, demo_only=True)
+        if cfg.symmetry_augment:
+            batch = augment_batch(batch, rng)
+        _loss, td = agent.update(batch, weights)
+        replay.update_priorities(idx, td)
+        if time.monotonic() >= next_validation:
+            validate_and_save(0)
+        if bar is not None and agent.updates % 200 == 0:
+            bar.n = min(bar.total, int(time.monotonic() - start))
+            bar.set_postfix(pretrain=f"{agent.updates}/{cfg.pretrain_updates}", loss=f"{_loss:.3f}", refresh=True)
+    if cfg.pretrain_updates > 0 and time.monotonic() >= deadline:
+        validate_and_save(0)  # the budget ended inside pre-training: score what it learned
     episode = 0
     while episode < settings.max_episodes and time.monotonic() < deadline:
         frac = min(1.0, episode / max(1, cfg.epsilon_decay_episodes))
@@ -148,20 +188,7 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
                      "env_steps": steps, "wall_s": time.monotonic() - start})
         now = time.monotonic()
         if now >= next_validation or now >= deadline or episode >= settings.max_episodes:
-            by_level = _validate(agent, settings)
-            rate = min(by_level.values())
-            meta_now = {**meta, "episodes": episode, "env_steps": steps, "updates": agent.updates,
-                        "wall_s": now - start, "validation_success": rate, "level": curriculum.level}
-            save_checkpoint(last_path, agent.online, cfg, settings.mask, settings.order, meta_now)
-            if rate >= best_validation:
-                best_validation = rate
-                save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order, meta_now)
-            rows[-1]["validation_success"] = rate
-            with (out / "validation.csv").open("a") as log:
-                levels = " ".join(f"L{k}={v:.4f}" for k, v in by_level.items())
-                log.write(f"{episode},{steps},{agent.updates},{now - start:.1f},{curriculum.level},{rate:.4f},"
-                          f"{levels}\n")
-            next_validation = time.monotonic() + settings.validate_every_s
+            rows[-1]["validation_success"] = validate_and_save(episode)
         if bar is not None and episode % 50 == 0:
             bar.n = min(bar.total, int(time.monotonic() - start))
             bar.set_postfix(ep=episode, level=curriculum.level, success=f"{np.mean(window):.2f}",

@@ -1,6 +1,7 @@
 """Q heads (additive decomposition exact, numpy forward equal to torch), prioritized replay."""
 
 import numpy as np
+import pytest
 import torch
 
 from learned_policy.action_tables import action_tables
@@ -42,6 +43,19 @@ def test_replay_samples_in_proportion_to_priority_and_keeps_demos():
     share = np.bincount(idx, minlength=10) / 4000
     assert abs(share[0] - 0.25) < 0.03 and abs(share[9] - 0.75) < 0.03 and share[1:9].sum() == 0
     assert weights.max() == 1.0 and np.all(weights[idx == 9] < weights[idx == 0][0])
+
+
+def test_demo_only_sampling_draws_demonstrations_in_proportion_to_priority():
+    replay = PrioritizedReplay(10, {"x": np.int64}, alpha=1.0, eps=0.0, demo_eps=0.0, seed=0)
+    with pytest.raises(ValueError, match="no demonstrations"):
+        replay.sample(4, beta=1.0, demo_only=True)
+    replay.add(as_demo=True, x=np.array([100, 101]))
+    replay.add(x=np.arange(5))
+    replay.update_priorities(np.arange(7), np.array([1.0, 3.0, 50.0, 50.0, 50.0, 50.0, 50.0]))
+    idx, batch, weights = replay.sample(4000, beta=1.0, demo_only=True)
+    assert set(np.unique(idx)) == {0, 1} and set(np.unique(batch["x"])) == {100, 101}
+    assert abs(np.mean(idx == 1) - 0.75) < 0.03
+    assert weights.max() == 1.0 and np.all(weights[idx == 1] < weights[idx == 0][0])
 
 
 def test_single_and_batched_observations_agree():

@@ -34,3 +34,15 @@ def test_same_seed_same_run(tmp_path):
         return [",".join(r.split(",")[:8]) for r in rows]  # everything but the wall-clock columns
 
     assert run("a") == run("b")
+
+
+def test_pretraining_alone_learns_from_consistent_demonstrations(tmp_path):
+    # DQfD's pre-training phase: every update before the first environment step, on demonstrations only.
+    cfg = replace(FAST_PRESET, head="cells", hidden=(64,), demo_episodes=300, demonstrator="consistent",
+                  pretrain_updates=300, batch_size=32)
+    result = train(TrainSettings(order="agent", seed=0, minutes=3, max_episodes=0, out_dir=tmp_path, config=cfg,
+                                 validate_every_s=1e9, validate_episodes=10), progress=False)
+    assert result.updates == 300 and result.env_steps == 0 and result.episodes == 0
+    trained = evaluate(PlacementPolicy.load(result.best_path).decide, "agent", 1, 200, seed=77)
+    baseline = evaluate(random_legal_decider(0), "agent", 1, 200, seed=77)
+    assert trained.success_rate >= baseline.success_rate + 0.15, (trained.success_rate, baseline.success_rate)

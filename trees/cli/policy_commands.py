@@ -37,6 +37,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--demo-loss-weight", type=float, default=None,
                        help="weight of the DQfD large-margin loss on demonstrations (0: demonstrations are "
                             "replayed transitions only; default: the preset's)")
+    train.add_argument("--pretrain-updates", type=int, default=None,
+                       help="DQfD pre-training: gradient updates on demonstration batches only before the first "
+                            "environment step (default 0)")
+    train.add_argument("--batch-size", type=int, default=None, help="replay batch size (default: the preset's)")
+    train.add_argument("--epsilon-start", type=float, default=None,
+                       help="exploration rate at the first episode (default: the preset's)")
     train.add_argument("--buffer", type=int, default=None, help="replay capacity (default: the preset's)")
     train.add_argument("--no-curriculum", action="store_true", help="train on level 3 only")
     train.add_argument("--no-mask", action="store_true",
@@ -130,6 +136,18 @@ def _train(args: argparse.Namespace) -> int:
         if args.demo_loss_weight < 0:
             return _fail(f"--demo-loss-weight must be >= 0, got {args.demo_loss_weight}")
         changes["demo_loss_weight"] = args.demo_loss_weight
+    if args.pretrain_updates is not None:
+        if args.pretrain_updates < 0:
+            return _fail(f"--pretrain-updates must be >= 0, got {args.pretrain_updates}")
+        changes["pretrain_updates"] = args.pretrain_updates
+    if args.batch_size is not None:
+        if args.batch_size < 1:
+            return _fail(f"--batch-size must be >= 1, got {args.batch_size}")
+        changes["batch_size"] = args.batch_size
+    if args.epsilon_start is not None:
+        if not 0 <= args.epsilon_start <= 1:
+            return _fail(f"--epsilon-start must be in [0, 1], got {args.epsilon_start}")
+        changes["epsilon_start"] = args.epsilon_start
     if args.buffer is not None:
         if args.buffer < 1000:
             return _fail(f"--buffer must be >= 1000, got {args.buffer}")
