@@ -189,7 +189,7 @@ class Verify(_Look):
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("tolerance", float, 0.006, unit="m", doc="largest cube-centre error accepted"),
         Param("oblique", bool, True, doc="add an oblique view of the assembly to the top view"),
-        Param("seen_through", float, 0.5, doc="fraction of an earlier piece's visible planned surface the views "
+        Param("seen_through", float, 0.35, doc="fraction of an earlier piece's visible planned surface the views "
                                               "may see through before it counts as gone from its cells"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, MAP_IO, FAILURES_IO)
@@ -248,9 +248,9 @@ class Verify(_Look):
         return FAILURE
 
     def _earlier_pieces_off(self, views, table_z: float | None) -> list[tuple[float, str, str]]:
-        """(how far, letter, message) for each piece placed before the last that is no longer in its cells: a
-        fit off by more than the tolerance, or, when nothing of it is left to fit, a planned surface the views
-        see through (a piece the ones above it hide is neither)."""
+        """(how far, letter, message) for each piece placed before the last that is no longer in its cells:
+        the views see through enough of its planned surface; the message gives its fit's offset when a fit
+        was possible."""
         cell, assembly = cell_of(self), self.read("assembly")
         check_assembly = getattr(cell.observer, "check_assembly", None)
         if check_assembly is None or len(assembly.placed) < 2:
@@ -261,13 +261,11 @@ class Verify(_Look):
         for check in check_assembly(views, placed)[:-1]:
             if not check.out_of_place(self.params["tolerance"], self.params["seen_through"]):
                 continue
-            if check.worst_cube_error is not None:
-                off.append((check.worst_cube_error, check.letter, f"piece {check.letter} (placed earlier) is "
-                            f"{1000 * check.worst_cube_error:.1f} mm off its cells"))
-            else:
-                off.append((0.012 + check.seen_through_fraction, check.letter,
-                            f"piece {check.letter} (placed earlier) is not in its cells: the views see through "
-                            f"{100 * check.seen_through_fraction:.0f} % of its visible surface (moved > 12 mm)"))
+            how = (f"its fit is {1000 * check.worst_cube_error:.1f} mm off its cells" if check.worst_cube_error
+                   is not None else "nothing of it is left within 12 mm of its cells")
+            off.append((check.worst_cube_error or 0.012, check.letter,
+                        f"piece {check.letter} (placed earlier) is out of its cells: the views see through "
+                        f"{100 * check.seen_through_fraction:.0f} % of its visible planned surface; {how}"))
         return off
 
 

@@ -63,6 +63,11 @@ class DetectionSettings:
     hypotheses_to_fit: int = 6
     min_inlier_fraction: float = 0.8
     min_coverage: float = 0.75
+    # A fit in any orientation (a piece on an edge or leaning) has more freedom to explain a fragment of
+    # another piece: a higher bar, and only for segments left unexplained while letters are still missing.
+    min_free_points: int = 100
+    min_free_inlier_fraction: float = 0.85
+    min_free_coverage: float = 0.8
     registration: RegistrationSettings = field(default_factory=RegistrationSettings)
 
 
@@ -191,7 +196,38 @@ def detect_pieces(
         chosen = _assign_letters(entries, settings)
     unexplained = [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
     detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
+    taken = {d.letter for d in detections}
+    leftover = {k: m for k, m in models.items() if k not in taken}
+    if leftover and unexplained:
+        # What is left may be a piece on an edge or leaning: no vertical cube axis for the column grid.
+        tilted, unexplained = _explain_tilted(unexplained, leftover, views, settings, rng)
+        detections += tilted
     return SceneDetections(detections, plane, unexplained)
+
+
+def _explain_tilted(
+    segments: list[Segment], models: dict[str, PieceModel], views: Sequence[DepthView], settings: DetectionSettings,
+    rng: np.random.Generator,
+) -> tuple[list[Detection], list[Segment]]:
+    # Fit the letters still free to each segment in any orientation (free_fit), with the stricter bar of
+    # DetectionSettings.min_free_*; each letter to at most one segment. Returns the detections and the
+    # segments still unexplained.
+    from skills.perception.free_fit import free_hypotheses
+
+    entries = []
+    for segment in segments:
+        candidates = []
+        if len(segment.points) >= settings.min_free_points:
+            for letter, fit in free_hypotheses(segment.points, models, views, rng, settings.max_fit_points):
+                hypothesis = Hypothesis(letter, -1, fit.pose, 0, 0)
+                candidates.append(_Candidate(hypothesis, fit, _coverage(models[letter], fit.pose, views)))
+            strict = replace(settings, min_inlier_fraction=settings.min_free_inlier_fraction,
+                             min_coverage=settings.min_free_coverage)
+            candidates = sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
+        entries.append((segment, candidates))
+    chosen = _assign_letters(entries, settings)
+    detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
+    return detections, [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
 
 
 def _stand_regions(points: np.ndarray, plane: Plane, stand: Stand, settings: DetectionSettings,

@@ -176,12 +176,14 @@ class PieceInPlace:
         judged = self.surface_seen + self.surface_seen_through
         return self.surface_seen_through / judged if judged else 0.0
 
-    def out_of_place(self, tolerance: float, seen_through: float = 0.5, min_seen_through: int = 30) -> bool:
-        """Whether the piece is off its cells: its fit is more than `tolerance` off the plan, or, with nothing
-        left to fit, at least `seen_through` of its visible planned surface (and `min_seen_through` points:
-        fewer is the noise at depth edges) is seen through. A piece the pieces above it hide is neither."""
-        if self.worst_cube_error is not None:
-            return self.worst_cube_error > tolerance
+    def out_of_place(self, tolerance: float, seen_through: float = 0.35, min_seen_through: int = 30) -> bool:
+        """Whether the piece has left its cells: at least `seen_through` of its visible planned surface (and
+        `min_seen_through` points) is seen through, and its fit, if any, is more than `tolerance` off. Neither
+        test alone: pieces in place (1-3 mm off in the missions, gapped neighbours) show up to 26 % seen
+        through, and a piece the later ones half cover slides 5-13 mm in its fit (cube seeds 5003-5017); a
+        piece the ones above it hide shows nothing either way."""
+        if self.worst_cube_error is not None and self.worst_cube_error <= tolerance:
+            return False
         return self.surface_seen_through >= min_seen_through and self.seen_through_fraction >= seen_through
 
 

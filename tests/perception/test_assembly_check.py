@@ -18,7 +18,6 @@ from skills.perception.verification import check_assembly
 from world_model.cell_layout import DEFAULT_LAYOUT
 
 CENTRE = np.array([*DEFAULT_LAYOUT.cell_center((1, 1, 1))[:2], 0.0])
-TOLERANCE = 0.006  # Verify's default
 
 
 def verify_views(pieces, seed):
@@ -46,7 +45,7 @@ def planned(plan):
 
 def flagged(checks):
     """Letters a Verify with its default thresholds reports as off their cells."""
-    return {c.letter for c in checks if c.out_of_place(TOLERANCE)}
+    return {c.letter for c in checks if c.out_of_place(0.006)}
 
 
 @pytest.mark.parametrize("seed", [1, 4])

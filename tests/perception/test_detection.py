@@ -148,3 +148,26 @@ def test_perception_pass_updates_tracks_and_map(apart_scene):
         assert estimate.updates == 2
         assert np.linalg.norm(estimate.position - piece.pose[:3, 3]) < 0.001
     assert len(point_map.views) == 6 and len(point_map) > 20000
+
+
+def tipped(letter: str, tilt_deg: float, xy, yaw: float = 0.5) -> np.ndarray:
+    """A flat-lying piece turned by `tilt_deg` about a horizontal axis and lowered until its lowest surface
+    point touches the table: a piece knocked onto an edge or leaning on something."""
+    model = piece_model(letter)
+    flat = resting_pose(letter, 0, yaw, xy)
+    c, s = np.cos(np.radians(tilt_deg)), np.sin(np.radians(tilt_deg))
+    turn = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    pose = flat.copy()
+    pose[:3, :3] = turn @ flat[:3, :3]
+    lowest = np.min((model.surface @ pose[:3, :3].T)[:, 2])
+    pose[2, 3] = -lowest
+    return pose
+
+
+@pytest.mark.parametrize(("letter", "tilt"), [("L", 30.0), ("T", 35.0)])
+def test_piece_tipped_onto_an_edge_is_found_in_any_orientation(letter, tilt):
+    # No cube axis is vertical, so the column grid cannot match it: the free-orientation fit finds it.
+    pieces = [PlacedPiece(letter, tipped(letter, tilt, (0.29, 0.31)), PALETTE[letter]),
+              PlacedPiece("Z", resting_pose("Z", 0, 0.2, (0.20, 0.36)), PALETTE["Z"])]
+    result = detection.detect_pieces(render_views(pieces, 8, centre=np.array([0.28, 0.32, 0.0])))
+    assert_all_found(result, pieces, position_mm=2.5, rotation_deg=4.0)
