@@ -18,7 +18,13 @@ from drivers.sim.world import Command, SimWorld
 from world_model.robot.tooling import FORCE_LAW, RG2
 
 CONTROL_PERIOD = 0.01  # s, the force law's rate
-SETTLED_SPEED = 2e-3  # m/s: fingers slower than this have stopped
+# m/s of both fingers together. Closing at the law's 12.5 N they move at ~170 mm/s; holding a piece, each 100 Hz
+# force-law correction (~0.5 N against 150 N s/m of finger damping) moves them at up to ~7 mm/s, and the impact on
+# the piece rebounds at up to ~40 mm/s. So the fingers count as stopped once slower than SETTLED_SPEED and as moving
+# again only above MOVING_SPEED (a piece slipping out lets them close at full speed). A single 2 mm/s threshold
+# (before session 3) read about 2 % of the ticks of a firm grip as "no object", and a trial's settle check failed.
+SETTLED_SPEED = 0.02
+MOVING_SPEED = 0.06
 DETECT_MARGIN = 0.002  # m: a grip that stops this far short of its target width has an object
 MIN_SETTLE_TIME = 0.05  # s after a command before the fingers can count as stopped
 
@@ -42,6 +48,7 @@ class SimGripper(Gripper):
         self._commanded_at = world.time
         self._next_control = 0.0
         self._status = MotionStatus.IDLE
+        self._settled = False  # the fingers' stop state, updated at the force law's rate (hysteresis above)
         world.add_controller(self._control)
 
     def open(self, width: float | None = None) -> None:
@@ -83,11 +90,18 @@ class SimGripper(Gripper):
     def _start(self) -> None:
         self._commanded_at = self._world.time
         self._status = MotionStatus.MOVING
+        self._settled = False
+
+    def _finger_speed(self) -> float:
+        qd = self._world.data.qvel
+        return float(abs(qd[self._dadr[0]]) + abs(qd[self._dadr[1]]))
 
     def _stopped(self) -> bool:
-        qd = self._world.data.qvel
-        speed = abs(qd[self._dadr[0]]) + abs(qd[self._dadr[1]])
-        return self._world.time - self._commanded_at >= MIN_SETTLE_TIME and speed < SETTLED_SPEED
+        if self._world.time - self._commanded_at < MIN_SETTLE_TIME:
+            return False
+        # Between two force-law updates the state is last update's, unless the fingers are plainly moving now.
+        speed = self._finger_speed()
+        return speed < SETTLED_SPEED or (self._settled and speed <= MOVING_SPEED)
 
     def _pad_force(self) -> float:
         d = self._world.data
@@ -107,6 +121,7 @@ class SimGripper(Gripper):
         if now >= self._next_control - 1e-12 or now < self._next_control - CONTROL_PERIOD - 1e-12:
             self._next_control = float(now) + CONTROL_PERIOD
             self._measured = self._pad_force()
+            self._settled = self._stopped()
             if self._gripping:
                 self._limit = self._law.command(self._measured)
         if self._limit != self._written_limit:

@@ -59,13 +59,13 @@ def pick_is_clear(cell: Cell, pick: np.ndarray, q_above: np.ndarray, half_open: 
     if not solutions:
         return False
     q = min((s.q for s in solutions), key=lambda q: float(np.max(np.abs(q - q_above))))
-    _set_scene(scene, cell.layout, scene_contents)
+    set_scene(scene, cell.layout, scene_contents)
     scene.set_held(None)
     return not scene.in_collision(q, half_open)
 
 
-def _set_scene(scene, layout, contents: FlipScene, extra: dict | None = None) -> None:
-    """Obstacles on the table as measured (the table, stand and fixture at its height), the resting pieces,
+def set_scene(scene, layout, contents: FlipScene, extra: dict | None = None) -> None:
+    """Put into the collision scene: obstacles on the table as measured (the table, stand and fixture at its height), the resting pieces,
     the assembly and `extra` pieces."""
     scene.layout = replace(layout, table_height=contents.table_z)
     pieces = {k: CubeSet(v, _grid_rotation(v)) for k, v in contents.table_pieces.items()}
@@ -135,14 +135,14 @@ def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarra
                 rise = straight_line(kin, back.joints[-1], up)
                 if not rise.ok or not _guard_ok(cell, rise.joints):
                     continue
-                _set_scene(scene, layout, scene_contents)
+                set_scene(scene, layout, scene_contents)
                 scene.set_held(held_in_tcp)
                 # The lift is straight up from where the piece rests (it touches its support there).
                 carried = np.vstack([transport, lower.joints[1:]])
                 if not scene.check_joint_path(carried, half_closed).free:
                     code = "collision"
                     continue
-                _set_scene(scene, layout, scene_contents, {"flipped": CubeSet(landed)})
+                set_scene(scene, layout, scene_contents, {"flipped": CubeSet(landed)})
                 scene.set_held(None)
                 if not scene.check_joint_path(np.vstack([back.joints, rise.joints[1:]]), half_open).free:
                     code = "collision"

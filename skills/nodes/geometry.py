@@ -31,6 +31,9 @@ HOUSING_MARGIN = 0.005
 PLACE_GAP = 0.0012  # m of extra spacing per cell in the assembly
 # Fingertips reach RG2.pad_length / 2 below the TCP; gripping this much higher clears the 10 mm fixture by 2 mm.
 FIXTURE_LIFT = 0.0095
+# Cells (Chebyshev distance in the table plane) from the piece within which a blocked cell can be under the
+# housing: its 74.5 mm half-length reaches 3 cells along the closing axis.
+HOUSING_REACH_CELLS = 3
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,8 +118,9 @@ def grasp_runs(cells: Iterable[Cell], cube_size: float, blocked: frozenset[Cell]
     best first (closest to the centre of mass, then highest). A finger may stand over a `low` cell (the
     fixture) when the run is on the floor, by gripping FIXTURE_LIFT higher on the cubes."""
     key = tuple(sorted(tuple(int(v) for v in c) for c in cells))
-    # Only blocked cells next to the piece matter; keying on them keeps the cache small.
-    near = frozenset(b for b in blocked if any(abs(b[0] - c[0]) + abs(b[1] - c[1]) <= 1 for c in key))
+    # Only blocked cells the fingers or the housing can reach matter; keying on them keeps the cache small.
+    near = frozenset(b for b in blocked if any(max(abs(b[0] - c[0]), abs(b[1] - c[1])) <= HOUSING_REACH_CELLS
+                                               for c in key))
     near_low = frozenset(b for b in low if any(abs(b[0] - c[0]) + abs(b[1] - c[1]) <= 1 for c in key))
     return list(_grasp_runs(key, round(cube_size, 6), near, near_low))
 
@@ -142,12 +146,17 @@ def _grasp_runs(cells: tuple[Cell, ...], cube_size: float, blocked: frozenset[Ce
             finger_blocked = any(tuple(end + np.array([0, 0, k])) in occupied
                                  for end in (lo - step, hi + step) for k in range(0, top - int(c[2]) + 1))
             layer = int(c[2]) - zmin
-            housing_clear = (zmax - zmin + 1) * cube_size < (layer + 0.5) * cube_size + HOUSING_BELOW_TCP - HOUSING_MARGIN
+            centre = (lo + hi) / 2.0
+            under = _under_housing(blocked, centre, axis, cube_size)
+            # The highest cube under the housing, the piece's own or a blocked one, in layers above the piece's
+            # bottom (seed 5013: the housing came down on a placed piece beside the run's column).
+            top_layers = max([zmax - zmin + 1] + [int(b[2]) - zmin + 1 for b in under])
+            housing_clear = top_layers * cube_size < (layer + 0.5) * cube_size + HOUSING_BELOW_TCP - HOUSING_MARGIN
             width = float((hi - lo)[axis] + 1) * cube_size
             lift = 0.0
             if int(c[2]) == 0 and any(tuple(end) in low for end in (lo - step, hi + step)):
                 lift = FIXTURE_LIFT
-                housing_clear = housing_clear or (zmax - zmin + 1) * cube_size < (
+                housing_clear = housing_clear or top_layers * cube_size < (
                     0.5 * cube_size + lift + HOUSING_BELOW_TCP - HOUSING_MARGIN)
             if finger_blocked or not housing_clear or width + 0.024 > RG2.stroke_max:
                 continue
@@ -156,6 +165,21 @@ def _grasp_runs(cells: tuple[Cell, ...], cube_size: float, blocked: frozenset[Ce
     # A single cube held far from the centre of mass lets the piece swing: longer runs, nearer the centre first.
     return tuple(sorted(found.values(), key=lambda r: (float(np.linalg.norm((r.centre - com)[:2]))
                                                        - 0.6 * (r.width / cube_size - 1), -r.layer)))
+
+
+def _under_housing(blocked: frozenset[Cell], centre: np.ndarray, axis: int, cube_size: float) -> list[Cell]:
+    """Blocked cells whose cubes lie (in plan) under the RG2 housing when the TCP is over `centre` closing along
+    `axis`: the housing is 149 mm along the closing axis and 36 mm across it, so it overhangs the neighbouring
+    columns on both sides (cells spaced at the assembly's pitch)."""
+    pitch = cube_size + PLACE_GAP
+    half_along, half_across = RG2.body_size[0] / 2, RG2.body_size[1] / 2
+    out = []
+    for b in blocked:
+        d = np.asarray(b[:2], dtype=float) - centre[:2]
+        along, across = abs(d[axis]), abs(d[1 - axis])
+        if along * pitch - cube_size / 2 < half_along and across * pitch - cube_size / 2 < half_across:
+            out.append(b)
+    return out
 
 
 def assembly_point(layout: CellLayout, cell: np.ndarray, table_z: float | None = None) -> np.ndarray:

@@ -15,6 +15,7 @@ from skills.nodes.flip_plan import FlipScene, pick_is_clear, plan_flip
 from skills.nodes.flips import on_stand, transfer_chains
 from skills.nodes.geometry import assembly_point, plan_transfers
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal
+from skills.nodes.transfer_check import TransferMotion, check_transfer
 from trees.engine import Condition, Param, Port, StatefulAction, Status, SyncAction, register_node
 from world_model.robot.tooling import RG2
 from world_model.state import GraspPlan, PieceLocation, PlacedPiece
@@ -83,34 +84,44 @@ class PlanGrasp(SyncAction):
                    choice.letter)
             return FAILURE
         q_now = cell.arm.joint_positions()
-        code = "no_ik"
+        code, why = "no_ik", f"no joint solution for any grasp of {choice.letter}"
         high = table_z + cell.motion.transport_height
         pick_high = max(high, support_z + cell.motion.transport_height)
         scene = flip_scene(self.read("pieces"), assembly, cell.layout, choice.letter, table_z)
-        best = None
+        centres = np.array([grid.world(c) for c in grid.cells])
+        placed = np.array([assembly_point(cell.layout, c, table_z) for c in sorted(choice.cells)])
         for transfer in transfers:
             # The fingers are symmetric, so either closing direction grasps; the place pose turns with it.
             half_open = min(transfer.width / 2 + cell.motion.finger_clearance, RG2.stroke_max / 2)
+            candidates = []
             for flip in (np.eye(4), np.diag([-1.0, -1.0, 1.0, 1.0])):
                 pick, place = transfer.pick_tcp @ flip, transfer.place_tcp @ flip
                 q_pick, code = joint_goal(cell, at_height(pick, pick_high), q_now, any_closing_direction=False)
                 if q_pick is None:
                     continue
                 if not pick_is_clear(cell, pick, q_pick, half_open, scene):
-                    code = "collision"
+                    code, why = "collision", f"the open gripper at the pick of {choice.letter} touches a neighbour"
                     continue
                 q_place, code = joint_goal(cell, at_height(place, high), q_pick, any_closing_direction=False)
                 if q_place is None:
                     continue
                 cost = float(np.max(np.abs(q_pick - q_now)) + np.max(np.abs(q_place - q_pick)))
-                if best is None or cost < best[0]:
-                    best = (cost, GraspPlan(choice.letter, pick, place, transfer.width, q_pick, q_place,
-                                            pick_clear_z=pick_high, support_z=support_z))
-            if best is not None:
-                plan.grasp = best[1]
+                candidates.append((cost, pick, place, q_pick, q_place))
+            for _, pick, place, q_pick, q_place in sorted(candidates, key=lambda c: c[0]):
+                release = place.copy()
+                release[2, 3] += cell.motion.release_clearance
+                motion = TransferMotion(q_now, q_pick, pick, q_place, release, half_open, transfer.width / 2,
+                                        (centres - pick[:3, 3]) @ pick[:3, :3], placed,
+                                        cell.layout.table_height + cell.motion.transport_height)
+                found = check_transfer(cell, motion, scene)
+                if not found.free:
+                    code, why = "collision", f"{choice.letter}'s transfer: {found.phase}: {found.contact}"
+                    continue
+                plan.grasp = GraspPlan(choice.letter, pick, place, transfer.width, q_pick, q_place,
+                                       pick_clear_z=pick_high, support_z=support_z)
                 return SUCCESS
         plan.rejected.add((choice.letter, choice.cells))
-        report(self, code, f"no joint solution for any grasp of {choice.letter}", choice.letter)
+        report(self, code, why, choice.letter)
         return FAILURE
 
     def _plan_flip(self, cell, plan, grid, chains, table_z: float) -> Status:

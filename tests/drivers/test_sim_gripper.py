@@ -67,3 +67,39 @@ def test_the_benchmark_harness_places_a_piece_at_its_target(bench):
     assert harness.placed_within_tolerance("T", target)
     assert backend.ground_truth().held_pieces == ()
     backend.close()
+
+
+def test_a_firm_grip_reads_as_holding_on_every_tick(bench):
+    # Seed 5016's V (50 mm grip, randomised cell): with a 2 mm/s "stopped" threshold the force law's own
+    # corrections made 10 of 235 held ticks read as empty, and a trial's settle step failed on one of them.
+    from drivers.sim import make_sim
+
+    backend = make_sim(seed=5016)
+    harness = bench.Harness(backend)
+    gt = backend.ground_truth()
+    grasp = bench.plan_top_grasp("V", gt.piece_poses["V"], gt.domain.pieces["V"].cube_size,
+                                 bench.other_cubes(gt, "V"))
+    backend.gripper.open(grasp.width + 2 * bench.FINGER_CLEARANCE)
+    assert harness.move_to(harness.at_travel_height(grasp.tcp))
+    down = backend.arm.tcp_pose()
+    down[2, 3] = grasp.tcp[2, 3]
+    assert harness.line_to(down)
+    backend.gripper.grip(grasp.width - 0.015, 15.0)
+    harness.wait(lambda: backend.gripper.status() is MotionStatus.DONE, 1.0)
+    readings = []
+    for _ in range(150):
+        backend.step(0.01)
+        readings.append(("V" in backend.ground_truth().held_pieces, backend.gripper.object_detected()))
+    backend.arm.move_line([harness.at_travel_height(down)], 0.2)
+    while backend.arm.status() is MotionStatus.MOVING:
+        backend.step(0.01)
+        readings.append(("V" in backend.ground_truth().held_pieces, backend.gripper.object_detected()))
+    assert all(held for held, _ in readings)
+    assert all(detected for _, detected in readings)
+    # Released, the fingers close on nothing: no object.
+    backend.gripper.open()
+    harness.wait(lambda: backend.gripper.status() is MotionStatus.DONE, 1.0)
+    backend.gripper.grip(0.01, 15.0)
+    harness.wait(lambda: backend.gripper.status() is MotionStatus.DONE, 2.0)
+    assert not backend.gripper.object_detected()
+    backend.close()
