@@ -11,6 +11,9 @@ from world_model.cell_layout import DEFAULT_LAYOUT, CellLayout
 # hand-eye and cube-size errors (benchmark: 0.45 mm / 0.56 deg median, 0.83 mm / 1.15 deg p95), so every
 # detection carries at least this much, which keeps the tracks' fusion and gating honest.
 COVARIANCE_FLOOR = np.diag([0.0007**2] * 3 + [np.radians(0.8) ** 2] * 3)
+# Above the planned top of the assembly by this much (m) a point is no longer the placed pieces' (2 mm depth
+# noise, a piece seated up to 2 mm high).
+ASSEMBLY_TOP_MARGIN = 0.006
 
 
 class CameraObserver:
@@ -25,13 +28,19 @@ class CameraObserver:
         self.seed = seed
         self.settings = DetectionSettings(cube_size=layout.cube_size, excluded_areas=(assembly_area(layout),))
 
-    def observe(self, views: list[View], letters: tuple[str, ...]) -> list[PieceObservation]:
-        """Detections of the given letters in the views."""
+    def observe(self, views: list[View], letters: tuple[str, ...],
+                assembly_top: float | None = None) -> list[PieceObservation]:
+        """Detections of the given letters in the views. With `assembly_top` (base-frame z of the highest
+        placed cube's top), what lies above the assembly is searched too: a piece that fell onto it."""
+        from dataclasses import replace
+
         from skills.perception.detection import detect_pieces
         from skills.perception.views import DepthView
 
         depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
-        found = detect_pieces(depth_views, self.settings, letters=letters, seed=self.seed,
+        settings = self.settings if assembly_top is None else replace(
+            self.settings, excluded_below=assembly_top + ASSEMBLY_TOP_MARGIN)
+        found = detect_pieces(depth_views, settings, letters=letters, seed=self.seed,
                               stand=self.layout.regrasp_stand)
         out = []
         for det in found.detections:

@@ -3,6 +3,7 @@ check the placed piece) and CalibrateHandEye (install the camera extrinsics)."""
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
 from typing import ClassVar
 
@@ -31,6 +32,8 @@ RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 # Azimuths (deg) of the oblique staging views: from the robot's side and from the far side, both reachable.
 OBLIQUE_AZIMUTHS = (260.0, 140.0)
 VERIFY_AZIMUTHS = (210.0,)  # the oblique view of the assembly, from the robot's side
+# A top view from the view height sees about this far (m) around its target without the gripper in the way.
+LAST_SEEN_COVERED = 0.08
 
 
 class _Look(StatefulAction):
@@ -111,26 +114,50 @@ class Perceive(_Look):
         placed = set(self.read("assembly").placed_letters)
         return tuple(k for k in PIECE_LETTERS if k not in placed)
 
+    def _observe(self, views) -> list:
+        """The observer's detections of the pieces still to place; the camera observer also searches above
+        the assembly built so far (a piece knocked or dropped onto it lies there)."""
+        cell, letters = cell_of(self), self._letters()
+        top = self._assembly_top()
+        # Observers without the search above the assembly (the test oracle, fault wrappers) take the plain call.
+        if top is not None and "assembly_top" in inspect.signature(cell.observer.observe).parameters:
+            return cell.observer.observe(views, letters, assembly_top=top)
+        return cell.observer.observe(views, letters)
+
+    def _assembly_top(self) -> float | None:
+        # The highest planned cube top of the pieces placed so far (base z), at least the fixture's top.
+        cell, assembly = cell_of(self), self.read("assembly")
+        if not assembly.placed:
+            return None
+        table_z = self.read("map").table_z
+        floor = cell.layout.table_height if table_z is None else table_z
+        tops = [assembly_point(cell.layout, c, table_z)[2] + cell.layout.cube_size / 2
+                for p in assembly.placed for c in p.cells]
+        return max(max(tops), floor + cell.layout.fixture_height)
+
     def next_target(self) -> tuple[tuple[float, float] | np.ndarray, bool] | None:
         """After the staging view: the regrasp stand when a piece is believed on it; oblique views of the staging
         area while pieces are still missing (a top view does not see the side faces that tell tall pieces
-        apart); then the assembly's surroundings and the regrasp area (the stand stands in it)."""
+        apart); then the assembly's surroundings, the regrasp area (the stand stands in it) and where each
+        missing piece was last seen."""
         layout = cell_of(self).layout
         stand = layout.regrasp_stand.center
         if not hasattr(self, "_planned"):
-            self._planned: list[tuple[float, float]] = []
+            self._planned: list[tuple[tuple[float, float], bool]] = []
             self._obliques = list(self._oblique_poses())
             if self.read("pieces").at(PieceLocation.ON_STAND):
-                self._planned.append(stand)
+                self._planned.append((stand, False))
         if self._planned:
-            return self._planned.pop(0), False
+            return self._planned.pop(0)
+        missing: set[str] = set()
         if self._obliques or (self.params["search"] and not getattr(self, "_searched", False)):
             letters = self._letters()
             try:
-                seen = {o.letter for o in cell_of(self).observer.observe(self.views, letters)}
+                seen = {o.letter for o in self._observe(self.views)}
             except RuntimeError:
                 return None
-            if not set(letters) - seen:
+            missing = set(letters) - seen
+            if not missing:
                 return None
             if self._obliques:
                 return self._obliques.pop(0), True
@@ -138,8 +165,27 @@ class Perceive(_Look):
             return None
         self._searched = True
         centre = layout.cell_center((1, 1, 0))
-        self._planned = [] if self._looked_at(stand) else [layout.regrasp.center]
+        self._planned = [] if self._looked_at(stand) else [(layout.regrasp.center, False)]
+        self._planned += [(spot, True) for spot in self._last_seen_spots(missing)]
         return (centre[0] - 0.05, centre[1]), False
+
+    def _last_seen_spots(self, missing: set[str]) -> list[tuple[float, float]]:
+        """Top-view targets where missing pieces were last seen, leaving out those within LAST_SEEN_COVERED of
+        a view already planned or taken (a piece knocked during a grasp usually lies near where it was)."""
+        layout, pieces = cell_of(self).layout, self.read("pieces")
+        centre = layout.cell_center((1, 1, 0))
+        covered = [np.asarray(t, dtype=float) for t in self._targets if isinstance(t, tuple)]
+        covered += [np.array([centre[0] - 0.05, centre[1]]), np.asarray(layout.regrasp.center, dtype=float)]
+        spots = []
+        for letter in sorted(missing):
+            estimate = pieces.estimates.get(letter)
+            if estimate is None or estimate.cube_centres is None or len(estimate.cube_centres) == 0:
+                continue
+            spot = np.asarray(estimate.cube_centres, dtype=float).mean(axis=0)[:2]
+            if all(np.linalg.norm(spot - c) > LAST_SEEN_COVERED for c in covered):
+                covered.append(spot)
+                spots.append((float(spot[0]), float(spot[1])))
+        return spots
 
     def _oblique_poses(self) -> list[np.ndarray]:
         from skills.perception.viewpoints import inspection_poses
@@ -159,7 +205,7 @@ class Perceive(_Look):
         if not letters:
             return SUCCESS
         try:
-            observations = cell.observer.observe(views, letters)
+            observations = self._observe(views)
         except RuntimeError as exc:
             report(self, "camera_no_data", f"perception failed: {exc}")
             return FAILURE

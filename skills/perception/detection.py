@@ -58,6 +58,9 @@ class DetectionSettings:
     # (low xy, high xy) boxes whose points are left out, e.g. the assembly: a search view that sees the pieces
     # already placed must not take them for pieces still to place.
     excluded_areas: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
+    # Base-frame height above which points in the excluded areas are kept (None: the whole column is left
+    # out): a piece that fell onto the assembly lies above the pieces placed so far.
+    excluded_below: float | None = None
     min_segment_points: int = 60
     max_fit_points: int = 300
     hypotheses_to_fit: int = 6
@@ -154,7 +157,10 @@ def detect_pieces(
     points, colors, _ = fuse_views(views, settings.stride)
     in_area = np.all((points[:, :2] >= settings.xy_min) & (points[:, :2] <= settings.xy_max), axis=1)
     for low, high in settings.excluded_areas:
-        in_area &= ~np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)
+        inside = np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)
+        if settings.excluded_below is not None:
+            inside &= points[:, 2] <= settings.excluded_below
+        in_area &= ~inside
     points = points[in_area]
     colors = None if colors is None else colors[in_area]
     plane = fit_table_plane(points)
