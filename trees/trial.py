@@ -128,6 +128,24 @@ class TrialStats:
     lost_pieces: int
     errors: int
     verified_successes: int = 0  # successes whose every piece the simulator confirms within tolerance
+    by_fault: dict[str, tuple[int, int]] = dataclasses.field(default_factory=dict)  # injected fault -> (trials, successes)
+
+
+NO_FAULT_FIRED = "(none fired)"
+
+
+def fault_key(report: Any) -> str:
+    """The fault kinds a trial's plan injected, joined (the random plan has one), or NO_FAULT_FIRED."""
+    return "+".join(report.faults) if report.faults else NO_FAULT_FIRED
+
+
+def by_fault(reports: Sequence[Any]) -> dict[str, tuple[int, int]]:
+    """Injected fault kind -> (trials, successes) over the reports that had a fault plan."""
+    out: dict[str, tuple[int, int]] = {}
+    for r in reports:
+        n, k = out.get(fault_key(r), (0, 0))
+        out[fault_key(r)] = (n + 1, k + int(r.success))
+    return dict(sorted(out.items()))
 
 
 def summarize(name: str, reports: Sequence[Any]) -> TrialStats:
@@ -154,6 +172,7 @@ def summarize(name: str, reports: Sequence[Any]) -> TrialStats:
         lost_pieces=sum(r.lost_pieces for r in reports),
         errors=sum(1 for r in reports if r.status == "ERROR"),
         verified_successes=sum(1 for r in ok if r.verified_placed == r.pieces_total),
+        by_fault=by_fault(reports) if any(r.faults for r in reports) else {},
     )
 
 
@@ -176,6 +195,13 @@ def format_tables(stats: Sequence[TrialStats]) -> str:
     for s in stats:
         lines.append(f"{s.name}: {s.verified_successes}/{s.successes} successes verified against the simulator "
                      f"(every cube within 6 mm of its cell)")
+    for s in stats:
+        if not s.by_fault:
+            continue
+        lines += ["", f"{s.name}: recovery per injected fault (trials, successes)", ""]
+        lines.append(f"  {'fault':20s} {'trials':>6s} {'ok':>4s} {'failed':>6s}")
+        for kind, (n, k) in s.by_fault.items():
+            lines.append(f"  {kind:20s} {n:6d} {k:4d} {n - k:6d}")
     lines += ["", "Failure taxonomy (all failures, recovered or not)", ""]
     for s in stats:
         total = sum(s.failure_kinds.values())

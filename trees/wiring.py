@@ -184,6 +184,7 @@ class RunReport:
     joint_limit_violations: int
     lost_pieces: int
     log_path: str | None
+    lost: tuple[str, ...] = ()  # "<letter>: <why>" for each lost piece, for the clear end-of-run report
 
     def summary(self) -> str:
         """The end-of-run summary lines."""
@@ -195,7 +196,7 @@ class RunReport:
             f"regrasps: {self.regrasps}; TCP travel {self.trajectory_length:.2f} m",
             f"failures by category: {cats}",
             f"collisions: {self.collisions}; joint-limit violations: {self.joint_limit_violations}; "
-            f"lost pieces: {self.lost_pieces}",
+            f"lost pieces: {self.lost_pieces}" + (f" ({'; '.join(self.lost)})" if self.lost else ""),
             f"log: {self.log_path or '(no log)'}",
         ]
         return "\n".join(lines)
@@ -464,7 +465,7 @@ def execute(run: Run, progress: TextIO | None = None, interval_s: float = 1.0,
         kinds[key] = kinds.get(key, 0) + 1
     success = result.succeeded
     verified = _verified_safe(run)
-    lost = sum(1 for e in world.pieces.estimates.values() if e.location is PieceLocation.UNKNOWN)
+    lost = [] if success else lost_pieces(world)
     return RunReport(
         mission=run.mission.name, seed=run.settings.seed, success=success, status=result.status.value,
         stopped_by=result.stopped_by, pieces_placed=len(world.assembly.placed), pieces_total=len(PIECE_LETTERS),
@@ -472,8 +473,24 @@ def execute(run: Run, progress: TextIO | None = None, interval_s: float = 1.0,
         trajectory_length=world.plan.trajectory_length, failures=by_cat, failure_kinds=kinds,
         remedies=list(world.failures.remedies), faults=[f.fault for f in world.failures.faults],
         collisions=run.safety.collisions, joint_limit_violations=run.safety.joint_limit_violations,
-        lost_pieces=lost if not success else 0, log_path=str(log_path) if log_path else None,
+        lost_pieces=len(lost), log_path=str(log_path) if log_path else None, lost=tuple(lost),
     )
+
+
+def lost_pieces(world: WorldModel) -> list[str]:
+    """'<letter>: <why>' for every piece not in the assembly whose whereabouts the run does not know: never seen,
+    or not seen again since it was last seen (a slip, a drop, a knock); a piece known on the table is not lost."""
+    placed = set(world.assembly.placed_letters)
+    out = []
+    for letter in PIECE_LETTERS:
+        estimate = world.pieces.estimates.get(letter)
+        if letter in placed:
+            continue
+        if estimate is None:
+            out.append(f"{letter}: never seen")
+        elif estimate.location is PieceLocation.UNKNOWN:
+            out.append(f"{letter}: not seen since {estimate.last_seen:.1f} s")
+    return out
 
 
 def _verified_safe(run: Run) -> int:

@@ -1,5 +1,7 @@
 """One fault-injection test per fault kind (drivers.faults): the fault fires during the first placement of
-the place_one test mission, and the recovery path and the outcome are what the skills are built to do.
+the place_one test mission, and the recovery path and the outcome are what the skills are built to do. On the
+camera: a piece seen off its cells is taken out and placed again (place_one_camera.yaml), and faults_demo.yaml
+recovers from one fault of each kind in a whole assembly.
 
 Some faults are absorbed without a recorded failure: missed/swapped detections on the first capture are cleared by
 the search view and the per-cycle re-perception, and a knocked piece is simply seen at its new place on the
@@ -62,3 +64,37 @@ def test_grasp_slip_is_recovered_wherever_the_piece_lands(delay):
     assert [r[2] for r in report.remedies] == ["re_perceive"]
     assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
     assert report.collisions == 0 and report.joint_limit_violations == 0
+
+
+CAMERA_MISSION = Path(__file__).with_name("place_one_camera.yaml")
+FAULTS_DEMO = Path(__file__).resolve().parents[2] / "trees" / "missions" / "faults_demo.yaml"
+
+
+def test_a_misplaced_piece_is_taken_out_and_placed_again_on_the_camera():
+    # 2 cm / 5 deg of pose noise on the captures of Verify (t = 44 s, after the chessboard calibration and the
+    # first insertion): the piece is seen off its cells, taken back out, set down on the staging area, looked
+    # at, planned and placed again, and the second Verify passes.
+    entry = {"when": 44.0, "fault": "pose_noise", "params": {"sigma_position": 0.02, "duration": 3.0}}
+    run = build_run(CAMERA_MISSION, overrides={"faults": [entry]})
+    report = execute(run)
+    assert report.faults == ["pose_noise"]
+    assert report.failure_kinds == {"placement/misaligned": 1}
+    assert [r[2] for r in report.remedies] == ["take_out"]
+    letter = run.world.assembly.placed_letters[0]
+    # The same piece chosen again after the take-out (set down as it sat in the assembly, it may need a flip).
+    assert len(run.world.plan.choices) >= 2 and {c.letter for c in run.world.plan.choices} == {letter}
+    assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
+    assert report.collisions == 0 and report.joint_limit_violations == 0
+
+
+def test_the_faults_demo_recovers_from_one_fault_of_each_kind_on_the_camera():
+    report = execute(build_run(FAULTS_DEMO, overrides={"log_path": None}))
+    assert sorted(report.faults) == sorted(
+        ["camera_blackout", "failed_grasp", "grasp_slip", "missed_detection", "swapped_detection", "pose_noise",
+         "ik_error", "driver_error", "arm_timeout", "knocked_piece", "operator_stop"])
+    remedies = {(kind, remedy) for _, kind, remedy in report.remedies}
+    assert {("grasp/miss", "re_grasp"), ("grasp/slip", "re_perceive"), ("planning/no_ik", "other_placement"),
+            ("execution/driver_error", "re_perceive"), ("execution/stop", "wait_and_retry")} <= remedies
+    assert "give_up" not in {r for _, r in remedies}
+    assert report.success and report.pieces_placed == 7 and report.verified_placed == 7
+    assert report.collisions == 0 and report.joint_limit_violations == 0 and report.lost_pieces == 0

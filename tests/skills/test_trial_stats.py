@@ -59,3 +59,30 @@ def test_append_report_writes_one_json_line_per_trial(tmp_path):
     rows = [json.loads(line) for line in path.read_text().splitlines()]
     assert [(r["configuration"], r["seed"], r["success"]) for r in rows] == [("full", 3, True), ("guard_off", 4, False)]
     assert rows[1]["failure_kinds"] == {"grasp/slip": 1}
+
+
+def test_the_tables_count_trials_and_successes_per_injected_fault():
+    from dataclasses import replace
+
+    from trees.trial import format_tables
+
+    reports = [replace(report(True, 0), faults=["grasp_slip"]), replace(report(False, 1), faults=["grasp_slip"]),
+               replace(report(True, 2), faults=["pose_noise"]), report(True, 3)]
+    stats = summarize("full", reports)
+    assert stats.by_fault == {"(none fired)": (1, 1), "grasp_slip": (2, 1), "pose_noise": (1, 1)}
+    text = format_tables([stats])
+    assert "recovery per injected fault" in text
+    assert any(line.split() == ["grasp_slip", "2", "1", "1"] for line in text.splitlines())
+    assert summarize("nofault", [report(True, 0)]).by_fault == {}
+
+
+def test_a_failed_run_names_its_lost_pieces():
+    from trees.wiring import lost_pieces
+    from world_model.state import PieceEstimate, PieceLocation, PlacedPiece, WorldModel
+
+    world = WorldModel()
+    world.assembly.placed.append(PlacedPiece("V", ((0, 0, 0),), 1.0))
+    for letter, location in (("L", PieceLocation.UNKNOWN), ("T", PieceLocation.ON_TABLE), ("V", PieceLocation.PLACED)):
+        world.pieces.estimates[letter] = PieceEstimate(letter, np.zeros((4, 3)), np.eye(6), 12.5, location)
+    assert lost_pieces(world) == ["L: not seen since 12.5 s", "Z: never seen", "A: never seen", "B: never seen",
+                                  "P: never seen"]

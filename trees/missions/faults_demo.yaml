@@ -10,9 +10,7 @@ include: lib/assembly.yaml
 driver:
   backend: sim
   seed: 7
-  # TEST-ONLY oracle: on the camera this demo fails today (seed 7: 1/7 placed), so it isolates recovery from
-  # perception until the camera path recovers from the perception faults too (see skills/README.md)
-  perception: ground_truth
+  perception: camera  # the wrist camera pipeline, calibrated first (lib/assembly.yaml)
 world:
   figure: cube
 policy:
