@@ -70,7 +70,7 @@ class DetectionSettings:
     # another piece: a higher bar, and only for segments left unexplained while letters are still missing.
     min_free_points: int = 100
     min_free_inlier_fraction: float = 0.85
-    min_free_coverage: float = 0.8
+    min_free_coverage: float = 0.7  # a piece on its edge shows grazing faces: mixed pixels at their rims
     registration: RegistrationSettings = field(default_factory=RegistrationSettings)
 
 

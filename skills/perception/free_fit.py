@@ -23,7 +23,9 @@ from world_model.puzzle.rotations import ROTATIONS
 
 _AXIS_TOLERANCE = np.radians(12.0)  # a normal this close to an axis supports it
 _NEIGHBOURS = 10  # points per local plane fit for the normals
-_REFINED = 4  # best pre-scored orientations per letter that are registered
+_REFINED = 4  # best pre-scored poses per letter that are registered, unshifted and shifted each
+_SHIFTED = 6  # best orientations per letter tried at half-cube shifts
+_SHIFTS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], dtype=float)
 # Wider than the grid hypotheses' 8 mm: the centroid placement from a partial view is a few mm off.
 _FREE_REGISTRATION = RegistrationSettings(correspondence_distance=0.012, max_iterations=60)
 
@@ -65,14 +67,15 @@ def lattice_frames(points: np.ndarray, max_frames: int = 3) -> list[np.ndarray]:
     return frames
 
 
-def _facing_centroid(model: PieceModel, rotation: np.ndarray, cameras: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    # Centroid (model frame, rotated into base axes) of the model faces some camera at `centre` would see.
+def _facing_surface(model: PieceModel, rotation: np.ndarray, cameras: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    # The model surface points (rotated into base axes, about the model origin) that face some camera when the
+    # piece sits at `centre`.
     normals = model.normals @ rotation.T
     surface = model.surface @ rotation.T
     facing = np.zeros(len(surface), dtype=bool)
     for camera in cameras:
         facing |= np.einsum("ij,ij->i", normals, camera - (surface + centre)) > 0
-    return surface[facing].mean(axis=0) if facing.any() else np.zeros(3)
+    return surface[facing] if facing.any() else surface
 
 
 def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Sequence[DepthView],
@@ -84,17 +87,35 @@ def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Se
     cameras = np.array([v.camera_to_base[:3, 3] for v in views])
     centre = points.mean(axis=0)
     probe = points[:: max(1, len(points) // 100)]
+    observed = cKDTree(points)
+
+    def chamfer(pose: np.ndarray, facing: np.ndarray) -> float:
+        # Both ways: the points on the model, and the model faces the cameras should see on the points (one
+        # way alone lets a piece hide most of itself behind the observed faces).
+        to_model, _ = model.tree.query(apply(invert(pose), probe))
+        to_points, _ = observed.query(facing[:: max(1, len(facing) // 100)] + pose[:3, 3])
+        return float(np.mean(np.minimum(to_model, 0.02)) + np.mean(np.minimum(to_points, 0.02)))
+
     out = []
     for letter, model in models.items():
         scored = []
         for frame in lattice_frames(points):
             for lattice in ROTATIONS:
                 rotation = frame @ np.asarray(lattice, dtype=float)
-                translation = centre - _facing_centroid(model, rotation, cameras, centre)
-                pose = make_transform(rotation, translation)
-                distance, _ = model.tree.query(apply(invert(pose), probe))
-                scored.append((float(np.mean(np.minimum(distance, 0.02))), pose))
+                facing = _facing_surface(model, rotation, cameras, centre)
+                pose = make_transform(rotation, centre - facing.mean(axis=0))
+                scored.append((chamfer(pose, facing), pose, facing))
         scored.sort(key=lambda item: item[0])
-        for _, pose in scored[:_REFINED]:
+        # The centroid of a partial view is up to half a cube off: shift the best orientations along their
+        # own cube axes by half cubes before refining (registration alone settles into the next lattice step).
+        shifted = []
+        for _, pose, facing in scored[:_SHIFTED]:
+            for step in _SHIFTS:
+                moved = pose.copy()
+                moved[:3, 3] += pose[:3, :3] @ (step * model.cube_size / 2)
+                shifted.append((chamfer(moved, facing), moved))
+        shifted.sort(key=lambda item: item[0])
+        starts = [pose for _, pose, _ in scored[:_REFINED]] + [pose for _, pose in shifted[:_REFINED]]
+        for pose in starts:
             out.append((letter, register_to_model(points, model, pose, _FREE_REGISTRATION)))
     return out
