@@ -2,7 +2,8 @@
 
 Per scene: a fresh seeded episode; hand-eye calibration from 12 robot poses above the scene's chessboard
 (Tsai-Lenz refined on the corner reprojection error, the board found in the simulator's rendered frames); wrist views of the
-staging area (5-frame bursts, filtered), each view's believed pose perturbed by an arm pose error
+staging area (5-frame bursts, filtered; every `--tipped-every`-th scene has one piece tipped 30 deg onto
+an edge, as pieces knocked over in the missions lie), each view's believed pose perturbed by an arm pose error
 (1.5 mm, 0.2 deg per axis, standard deviation) that multi-view registration must remove; then detection:
 identification and 6-D pose of the seven pieces. Every `--assembly-every`-th scene also builds a random
 partial assembly (pieces set straight into the figure) and verifies it: occupancy of the 27 cells and the
@@ -74,6 +75,28 @@ def capture(cell: SimCell, poses, mounting) -> tuple[list[DepthView], list[np.nd
         views.append(DepthView(depth, rgb, cell.sim.camera.intrinsics, flange @ mounting))
         truths.append(flange @ cell.true_mounting())
     return views, truths, filtering
+
+
+def tip_one_piece(cell: SimCell, rng, tilt_deg: float = 30.0) -> str:
+    """What the missions meet besides pieces lying flat: the piece with the most room around it is turned by
+    `tilt_deg` about a random horizontal axis and lowered onto the table (a piece knocked onto an edge, or
+    leaning on something); the views are taken without physics, so it stays so. Returns its letter."""
+    poses = cell.piece_poses()
+    letters = sorted(poses)
+    centres = np.array([poses[k][:3, 3] for k in letters])
+    gap = [min(np.linalg.norm(centres[i, :2] - centres[j, :2]) for j in range(len(letters)) if j != i)
+           for i in range(len(letters))]
+    letter = letters[int(np.argmax(gap))]
+    pose = poses[letter].copy()
+    axis_angle = rng.uniform(0, np.pi)
+    axis = np.array([np.cos(axis_angle), np.sin(axis_angle), 0.0])
+    pose[:3, :3] = from_rotvec(axis * np.radians(tilt_deg)) @ pose[:3, :3]
+    model = piece_model(letter)
+    size = cell.sim.ground_truth().domain.pieces[letter].cube_size
+    lowest = np.min((model.surface * size / model.cube_size) @ pose[:3, :3].T, axis=0)[2]
+    pose[2, 3] = cell.table_z() - lowest + 0.0005
+    cell.set_piece_pose(letter, pose)
+    return letter
 
 
 def registration_rms(views, truths) -> float:
@@ -196,6 +219,8 @@ def main() -> int:
     parser.add_argument("--views", type=int, default=4, help="wrist views of the staging area per scene")
     parser.add_argument("--assembly-every", type=int, default=4, help="verify a partial assembly every N scenes")
     parser.add_argument("--seed", type=int, default=0, help="first scene seed")
+    parser.add_argument("--tipped-every", type=int, default=4,
+                        help="every N-th scene, one piece is tipped 30 deg onto an edge (default 4)")
     parser.add_argument("--missions", type=int, default=0,
                         help="instead: run the cube mission on the camera for this many seeds from --seed")
     args = parser.parse_args()
@@ -204,11 +229,11 @@ def main() -> int:
         return 2
     if args.missions:
         return mission_views(list(range(args.seed, args.seed + args.missions)))
-    if args.scenes < 1 or args.views < 1 or args.assembly_every < 1:
-        print("error: --scenes, --views and --assembly-every must be >= 1", file=sys.stderr)
+    if args.scenes < 1 or args.views < 1 or args.assembly_every < 1 or args.tipped_every < 1:
+        print("error: --scenes, --views, --assembly-every and --tipped-every must be >= 1", file=sys.stderr)
         return 2
 
-    pieces_total = identified = 0
+    pieces_total = identified = tipped_total = tipped_found = 0
     missed: list[tuple[int, str, str]] = []
     position, rotation = [], []
     hand_eye_t, hand_eye_r = [], []
@@ -226,6 +251,7 @@ def main() -> int:
             hand_eye_t.append(t_err)
             hand_eye_r.append(r_err)
             mounting = calibration.camera_to_flange
+            tipped = tip_one_piece(cell, rng) if (seed - args.seed) % args.tipped_every == 0 else None
             centre = np.array([*STAGING_CENTRE[:2], cell.table_z()])
             views, truths, filtering = capture(cell, orbit_poses(centre, args.views), mounting)
             believed = perturb(views, rng)
@@ -243,10 +269,15 @@ def main() -> int:
             for letter, pose in truth.items():
                 pieces_total += 1
                 d = found.get(letter)
+                if letter == tipped:
+                    tipped_total += 1
                 if d is None or np.linalg.norm(d.pose[:3, 3] - pose[:3, 3]) > IDENTIFIED_WITHIN:
-                    missed.append((seed, letter, "not found" if d is None else "elsewhere"))
+                    missed.append((seed, letter, ("tipped, " if letter == tipped else "")
+                                   + ("not found" if d is None else "elsewhere")))
                     continue
                 identified += 1
+                if letter == tipped:
+                    tipped_found += 1
                 position.append(float(np.linalg.norm(d.pose[:3, 3] - pose[:3, 3])))
                 rotation.append(symmetric_rotation_error(piece_model(letter), pose[:3, :3], d.pose[:3, :3]))
             if (seed - args.seed) % args.assembly_every == 0:
@@ -263,6 +294,9 @@ def main() -> int:
           f"   ({identified}/{pieces_total})")
     if missed:
         print(f"{'  not identified (scene seed, piece)':44s} " + ", ".join(f"{s} {k} ({why})" for s, k, why in missed))
+    if tipped_total:
+        print(f"{'  of them tipped onto an edge':44s} {100.0 * tipped_found / tipped_total:8.2f}%"
+              f"{'':22s}({tipped_found}/{tipped_total})")
     print(f"{'position error (mm)':44s} {np.median(pos):9.3f} {np.percentile(pos, 95):9.3f} {'<= 1 mm':>12s}")
     print(f"{'orientation error mod symmetry (deg)':44s} {np.median(rot):9.3f} {np.percentile(rot, 95):9.3f}"
           f" {'<= 2 deg':>12s}")
