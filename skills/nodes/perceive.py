@@ -146,7 +146,7 @@ class Perceive(_Look):
             self._planned: list[tuple[tuple[float, float], bool]] = []
             self._obliques = list(self._oblique_poses())
             if self.read("pieces").at(PieceLocation.ON_STAND):
-                self._planned.append((stand, False))
+                self._planned += [(stand, False), (self._stand_oblique(), True)]
         if self._planned:
             return self._planned.pop(0)
         missing: set[str] = set()
@@ -165,9 +165,22 @@ class Perceive(_Look):
             return None
         self._searched = True
         centre = layout.cell_center((1, 1, 0))
-        self._planned = [] if self._looked_at(stand) else [(layout.regrasp.center, False)]
+        self._planned = [] if self._looked_at(stand) else [(layout.regrasp.center, False),
+                                                           (self._stand_oblique(), True)]
         self._planned += [(spot, True) for spot in self._last_seen_spots(missing)]
         return (centre[0] - 0.05, centre[1]), False
+
+    def _stand_oblique(self) -> np.ndarray:
+        """An oblique camera pose at the regrasp stand's top from the robot's side: from straight above, a
+        piece standing tall on the stand shows its top and lower faces as fragments (cube seeds 5026-5036)."""
+        from skills.perception.viewpoints import inspection_poses
+
+        layout = cell_of(self).layout
+        table_z = self.read("map").table_z
+        stand = layout.regrasp_stand
+        top = np.array([*stand.center, (layout.table_height if table_z is None else table_z) + stand.height])
+        azimuth = float(np.degrees(np.arctan2(-top[1], -top[0])))  # towards the robot base
+        return inspection_poses(top, 1, 0.45, 35.0, azimuths=(azimuth,), top_offsets=())[0]
 
     def _last_seen_spots(self, missing: set[str]) -> list[tuple[float, float]]:
         """Top-view targets where missing pieces were last seen, leaving out those within LAST_SEEN_COVERED of
