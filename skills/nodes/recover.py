@@ -25,6 +25,14 @@ from world_model.robot.tooling import RG2
 from world_model.state import OperatorCommand, PieceLocation, take_out
 
 TAKE_OUT_GRIP_STEP = 3  # index of the grip among take_out_steps: a failure before it leaves the piece in place
+MAX_BACKTRACKS = 2  # dead ends undone per run by taking the last placed piece out again
+
+
+def backtracks_so_far(remedies) -> int:
+    """How many times this run took a piece out to leave a dead end (a take-out for a planning or sequence
+    failure)."""
+    return sum(1 for _, kind, remedy in remedies
+               if remedy == Remedy.TAKE_OUT.value and kind.split("/")[0] in ("planning", "sequence"))
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
@@ -74,6 +82,17 @@ class Recover(StatefulAction):
         placed = failure.piece is not None and failure.piece in self.read("assembly").placed_letters
         self.remedy = choose_remedy(failure, earlier, budget, piece_placed=placed, placements_left=True,
                                     handled=len(failures.remedies))
+        assembly = self.read("assembly")
+        backtrack = (self.remedy in (Remedy.WAIT_FOR_OPERATOR, Remedy.GIVE_UP) and assembly.placed
+                     and failure.category in (FailureCategory.PLANNING, FailureCategory.SEQUENCE)
+                     and backtracks_so_far(failures.remedies) < MAX_BACKTRACKS
+                     and len(failures.remedies) + 1 <= budget.per_run)
+        if backtrack:
+            # A dead end (no placement of what is left works): undo the last placement and forbid it as the
+            # next step, so the chooser builds on differently; bounded by MAX_BACKTRACKS.
+            last = assembly.placed[-1]
+            plan.rejected.add((last.letter, last.cells))
+            self.remedy = Remedy.TAKE_OUT
         failures.remedies.append((self.clock.now(), f"{failure.category.value}/{failure.kind}", self.remedy.value))
         failures.pending = None
         self.runner = None
@@ -90,8 +109,8 @@ class Recover(StatefulAction):
         if self.remedy is Remedy.OTHER_PLACEMENT and plan.placement is not None:
             plan.rejected.add((plan.placement.letter, plan.placement.cells))
         if self.remedy is Remedy.TAKE_OUT:
-            self.take_out_queue = list(take_out_order(cell.layout, self.read("assembly"), failure.piece,
-                                                      self.read("map").table_z))
+            letter = assembly.placed[-1].letter if backtrack else failure.piece
+            self.take_out_queue = list(take_out_order(cell.layout, assembly, letter, self.read("map").table_z))
         if self.remedy is Remedy.WAIT_FOR_OPERATOR:
             self.read("operator").waiting_for = "retry"
         return self.on_running()
