@@ -248,7 +248,7 @@ class Verify(_Look):
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("tolerance", float, 0.006, unit="m", doc="largest cube-centre error accepted"),
         Param("oblique", bool, True, doc="add an oblique view of the assembly to the top view"),
-        Param("seen_through", float, 0.35, doc="fraction of an earlier piece's visible planned surface the views "
+        Param("seen_through", float, 0.15, doc="fraction of an earlier piece's visible planned surface the views "
                                               "may see through before it counts as gone from its cells"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, MAP_IO, FAILURES_IO)

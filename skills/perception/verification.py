@@ -176,12 +176,13 @@ class PieceInPlace:
         judged = self.surface_seen + self.surface_seen_through
         return self.surface_seen_through / judged if judged else 0.0
 
-    def out_of_place(self, tolerance: float, seen_through: float = 0.35, min_seen_through: int = 30) -> bool:
+    def out_of_place(self, tolerance: float, seen_through: float = 0.15, min_seen_through: int = 30) -> bool:
         """Whether the piece has left its cells: at least `seen_through` of its visible planned surface (and
-        `min_seen_through` points) is seen through, and its fit, if any, is more than `tolerance` off. Neither
-        test alone: pieces in place (1-3 mm off in the missions, gapped neighbours) show up to 26 % seen
-        through, and a piece the later ones half cover slides 5-13 mm in its fit (cube seeds 5003-5017); a
-        piece the ones above it hide shows nothing either way."""
+        `min_seen_through` points) is seen through (depth differences along the surface normal), and its fit,
+        if any, is more than `tolerance` off. Neither test alone: along the ray, pieces in place (1-4 mm off in
+        the missions, faces seen at grazing angles) showed up to 49 % seen through, and the fits of half-covered
+        pieces slid 5-15 mm while they sat within 4 mm (cube seeds 5003-5017); a piece the ones above it hide
+        shows neither."""
         if self.worst_cube_error is not None and self.worst_cube_error <= tolerance:
             return False
         return self.surface_seen_through >= min_seen_through and self.seen_through_fraction >= seen_through
@@ -279,16 +280,18 @@ def check_assembly(
             planned = apply(pose, model.cell_centers())
             got = apply(fit.pose, model.cell_centers())
             worst = float(np.max(np.min(np.linalg.norm(planned[:, None] - got[None], axis=2), axis=1)))
-        seen, through = surface_agreement(model, pose, views)
+        seen, through = surface_agreement(model, pose, views, along_normal=True)
         out.append(PieceInPlace(letter, fit if trusted else None, worst, seen, through))
     return out
 
 
 def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], tolerance: float = 0.005,
-                      subsample: int = 3) -> tuple[int, int]:
+                      subsample: int = 3, along_normal: bool = False) -> tuple[int, int]:
     """Render and compare: of the model points (at `pose`) each view should see (in its image, facing it), how
     many the views saw at that depth (within `tolerance` along the ray) and how many they saw through (a return
-    from farther away). Points with something nearer in front of them count as neither (hidden)."""
+    from farther away). Points with something nearer in front of them count as neither (hidden). With
+    `along_normal`, depth differences are measured along the surface normal instead of the ray: a face seen
+    at a grazing angle and shifted by a few mm is then not "seen through"."""
     surface = apply(pose, model.surface[::subsample])
     normals = model.normals[::subsample] @ pose[:3, :3].T
     matched = violated = 0
@@ -304,6 +307,12 @@ def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], toler
         observed = view.depth[v[inside], u[inside]]
         expected = z[inside]
         seen = observed > 0
-        matched += int(np.count_nonzero(seen & (np.abs(observed - expected) < tolerance)))
-        violated += int(np.count_nonzero(seen & (observed > expected + tolerance)))
+        difference = observed - expected
+        if along_normal:
+            rays = surface[inside] - view.camera_to_base[:3, 3]
+            rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+            # Depth is along the optical axis; the ray length scales like it, so the ratio carries over.
+            difference = difference * np.abs(np.einsum("ij,ij->i", rays, normals[inside]))
+        matched += int(np.count_nonzero(seen & (np.abs(difference) < tolerance)))
+        violated += int(np.count_nonzero(seen & (difference > tolerance)))
     return matched, violated

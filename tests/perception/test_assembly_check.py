@@ -73,4 +73,4 @@ def test_an_earlier_piece_knocked_out_of_the_assembly_is_seen_through():
     index = 1
     checks = check_assembly(verify_views(build(plan, {index: gone @ placed_pose(*plan[index])}), 1), planned(plan))
     assert flagged(checks) == {plan[index][0]}
-    assert checks[index].worst_cube_error is None and checks[index].seen_through_fraction > 0.8
+    assert checks[index].worst_cube_error is None and checks[index].seen_through_fraction > 0.7
