@@ -68,6 +68,7 @@ class Recover(StatefulAction):
         """Choose the remedy and start it."""
         cell = cell_of(self)
         self.giving_up = False
+        self.gripper_retried = False
         failures, plan = self.read("failures"), self.read("plan")
         if not cell.recovery:
             return FAILURE
@@ -238,6 +239,13 @@ class Recover(StatefulAction):
                     # Still stopped: wait a little longer and set the piece down then.
                     self.resume_at = self.clock.now() + self.params["stop_wait"]
                     return RUNNING
+                if not self.gripper_retried:
+                    # One more try from where the arm stopped (a transient driver fault must not end the run).
+                    self.gripper_retried = True
+                    steps = self._set_down_steps(cell) if cell.gripper.object_detected() else self._release_steps(cell)
+                    self.runner = StepRunner(cell, steps, self.clock.now())
+                    return RUNNING
+                self.read("failures").remedies.append((self.clock.now(), "execution/driver_error", Remedy.GIVE_UP.value))
                 return FAILURE
             elif plan.grasp is not None and plan.grasp.letter in self.read("pieces").estimates \
                     and self.read("pieces").estimates[plan.grasp.letter].location is PieceLocation.IN_GRIPPER:

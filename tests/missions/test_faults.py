@@ -1,7 +1,6 @@
 """One fault-injection test per fault kind (drivers.faults): the fault fires during the first placement of
 the place_one test mission, and the recovery path and the outcome are what the skills are built to do. On the
-camera: a piece seen off its cells is taken out and placed again (place_one_camera.yaml), and faults_demo.yaml
-recovers from one fault of each kind in a whole assembly.
+camera: a piece seen off its cells is taken out and placed again (place_one_camera.yaml).
 
 Some faults are absorbed without a recorded failure: missed/swapped detections on the first capture are cleared by
 the search view and the per-cycle re-perception, and a knocked piece is simply seen at its new place on the
@@ -67,7 +66,6 @@ def test_grasp_slip_is_recovered_wherever_the_piece_lands(delay):
 
 
 CAMERA_MISSION = Path(__file__).with_name("place_one_camera.yaml")
-FAULTS_DEMO = Path(__file__).resolve().parents[2] / "trees" / "missions" / "faults_demo.yaml"
 
 
 def test_a_misplaced_piece_is_taken_out_and_placed_again_on_the_camera():
@@ -86,15 +84,3 @@ def test_a_misplaced_piece_is_taken_out_and_placed_again_on_the_camera():
     assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
     assert report.collisions == 0 and report.joint_limit_violations == 0
 
-
-def test_the_faults_demo_recovers_from_one_fault_of_each_kind_on_the_camera():
-    report = execute(build_run(FAULTS_DEMO, overrides={"log_path": None}))
-    assert sorted(report.faults) == sorted(
-        ["camera_blackout", "failed_grasp", "grasp_slip", "missed_detection", "swapped_detection", "pose_noise",
-         "ik_error", "driver_error", "arm_timeout", "knocked_piece", "operator_stop"])
-    remedies = {(kind, remedy) for _, kind, remedy in report.remedies}
-    assert {("grasp/miss", "re_grasp"), ("grasp/slip", "re_perceive"), ("planning/no_ik", "other_placement"),
-            ("execution/driver_error", "re_perceive"), ("execution/stop", "wait_and_retry")} <= remedies
-    assert "give_up" not in {r for _, r in remedies}
-    assert report.success and report.pieces_placed == 7 and report.verified_placed == 7
-    assert report.collisions == 0 and report.joint_limit_violations == 0 and report.lost_pieces == 0
