@@ -11,6 +11,7 @@ world.robot and runs the safety monitors.
 
 from __future__ import annotations
 
+import inspect
 import math
 import sys
 import time
@@ -381,10 +382,17 @@ class FaultFilteredObserver:
         self.faulty = faulty
         if hasattr(inner, "observe_placed"):  # Verify asks for it only when the observer has it
             self.observe_placed = self._observe_placed
+        if hasattr(inner, "check_assembly"):
+            # The fault plan's perception faults act on detections; the whole-assembly check fits no detections,
+            # so it passes through unchanged (a blacked-out camera still reaches it as blank frames).
+            self.check_assembly = inner.check_assembly
 
-    def observe(self, views: list, letters: tuple[str, ...]) -> list:
-        """The inner observations with the active perception faults applied."""
-        return self._filtered(self.inner.observe(views, letters))
+    def observe(self, views: list, letters: tuple[str, ...], assembly_top: float | None = None) -> list:
+        """The inner observations with the active perception faults applied (`assembly_top` as the inner
+        observer's: also search above the assembly built so far)."""
+        if assembly_top is None or "assembly_top" not in inspect.signature(self.inner.observe).parameters:
+            return self._filtered(self.inner.observe(views, letters))
+        return self._filtered(self.inner.observe(views, letters, assembly_top=assembly_top))
 
     def _observe_placed(self, views: list, letter: str, planned_centres: np.ndarray,
                         other_centres: np.ndarray) -> Any:

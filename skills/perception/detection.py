@@ -95,6 +95,9 @@ class _Candidate:
         return self.fit.inlier_fraction + self.coverage - 0.1 * self.fit.rms / 0.002
 
 
+MIN_AREA_POINTS = 100  # fewer depth returns than this in the search area is no view of the table at all
+
+
 def fuse_views(views: Sequence[DepthView], stride: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
     """Base-frame points and colours of several views stacked, and the camera centres."""
     clouds = [view_points(v, stride) for v in views]
@@ -163,6 +166,9 @@ def detect_pieces(
         in_area &= ~inside
     points = points[in_area]
     colors = None if colors is None else colors[in_area]
+    if len(points) < MIN_AREA_POINTS:
+        # The callers' contract for "no usable data" (a blank or blocked camera) is RuntimeError, not a crash.
+        raise RuntimeError(f"only {len(points)} depth points in the search area: a blank or blocked view")
     plane = fit_table_plane(points)
     on_stand = np.zeros(len(points), dtype=bool)
     stand_entries: list[tuple[Segment, list[_Candidate]]] = []

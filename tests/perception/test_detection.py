@@ -171,3 +171,18 @@ def test_piece_tipped_onto_an_edge_is_found_in_any_orientation(letter, tilt):
               PlacedPiece("Z", resting_pose("Z", 0, 0.2, (0.20, 0.36)), PALETTE["Z"])]
     result = detection.detect_pieces(render_views(pieces, 8, centre=np.array([0.28, 0.32, 0.0])))
     assert_all_found(result, pieces, position_mm=2.5, rotation_deg=4.0)
+
+
+def test_a_blank_view_is_no_data_not_a_crash():
+    """A camera blackout during a look gives all-zero depth: RuntimeError, which Perceive reports as no data."""
+    from skills.perception.detection import detect_pieces
+    from skills.perception.views import DepthView
+    from world_model.robot.tooling import D435I
+
+    pose = np.eye(4)
+    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])  # looking straight down
+    pose[:3, 3] = (0.4, 0.2, 0.5)
+    blank = DepthView(np.zeros((D435I.intrinsics.height, D435I.intrinsics.width), np.float32), None,
+                      D435I.intrinsics, pose)
+    with pytest.raises(RuntimeError, match="blank or blocked"):
+        detect_pieces([blank])

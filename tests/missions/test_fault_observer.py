@@ -1,0 +1,46 @@
+"""The fault filter in front of the piece observer forwards everything the skills ask of the camera."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skills.nodes.cell import PieceObservation
+from trees.wiring import FaultFilteredObserver
+
+
+class _NoFaults:
+    def filter_detections(self, detections):
+        return detections
+
+
+class _Camera:
+    def __init__(self) -> None:
+        self.calls: list = []
+
+    def observe(self, views, letters, assembly_top=None):
+        self.calls.append(("observe", assembly_top))
+        centres = np.array([[0.4, 0.2, 0.0125]])
+        return [PieceObservation(letters[0], centres, np.eye(6) * 1e-6, 0.025)]
+
+    def check_assembly(self, views, placed):
+        self.calls.append(("check_assembly", len(placed)))
+        return ["in place"] * len(placed)
+
+
+class _OldCamera:
+    def observe(self, views, letters):
+        return []
+
+
+def test_forwards_the_assembly_search_and_the_whole_assembly_check():
+    camera = _Camera()
+    observer = FaultFilteredObserver(camera, _NoFaults())
+    assert observer.observe([], ("V",), assembly_top=0.08)[0].letter == "V"
+    assert observer.check_assembly([], [("V", np.zeros((4, 3))), ("L", np.zeros((4, 3)))]) == ["in place"] * 2
+    assert camera.calls == [("observe", 0.08), ("check_assembly", 2)]
+
+
+def test_an_observer_without_the_assembly_search_is_asked_without_it():
+    observer = FaultFilteredObserver(_OldCamera(), _NoFaults())
+    assert observer.observe([], ("V",), assembly_top=0.08) == []
+    assert not hasattr(observer, "check_assembly")
