@@ -270,22 +270,37 @@ class Run:
         # Evaluation-only monitor: the true contacts of the simulator, never seen by skills.
         world = self.backend.world
         m, d = world.model, world.data
-        touching = set()
+        pairs = [(m.body(int(m.geom_bodyid[c.geom1])).name, m.body(int(m.geom_bodyid[c.geom2])).name)
+                 for c in d.contact[: d.ncon]]
         target = self.world.plan.grasp.letter if self.world.plan.grasp is not None else None
-        for c in d.contact[: d.ncon]:
-            a = m.body(int(m.geom_bodyid[c.geom1])).name
-            b = m.body(int(m.geom_bodyid[c.geom2])).name
-            for robot_body, other in ((a, b), (b, a)):
-                if other in ROBOT_BODIES or other in FINGER_BODIES:
-                    continue
-                if robot_body in ROBOT_BODIES:
-                    touching.add((robot_body, other))
-                elif robot_body in FINGER_BODIES and other != f"piece_{target}":
-                    touching.add((robot_body, other))
+        touching = robot_contacts(pairs, f"piece_{target}" if target else None)
         new = touching - self.safety._touching
         self.safety.collisions += len(new)
         self.safety.collision_pairs |= new
         self.safety._touching = touching
+
+
+def robot_contacts(pairs: list[tuple[str, str]], target: str | None = None) -> set[tuple[str, str]]:
+    """The (robot body, other body) contacts among simulator body pairs that count as collisions.
+
+    Arm links, the housing and the camera touching anything count. A finger touching a piece is a grasp, not a
+    collision, when the piece is the planned grasp's `target` or when both fingers touch it (a piece held for a
+    set-down or a take-out has no planned grasp). The carried piece's own contacts are not counted here.
+    """
+    fingers: dict[str, set[str]] = {f: set() for f in FINGER_BODIES}
+    for a, b in pairs:
+        for finger, other in ((a, b), (b, a)):
+            if finger in fingers:
+                fingers[finger].add(other)
+    gripped = {b for b in set.intersection(*fingers.values()) if b.startswith("piece_")} | ({target} if target else set())
+    touching = set()
+    for a, b in pairs:
+        for robot_body, other in ((a, b), (b, a)):
+            if other in ROBOT_BODIES or other in FINGER_BODIES:
+                continue
+            if robot_body in ROBOT_BODIES or (robot_body in FINGER_BODIES and other not in gripped):
+                touching.add((robot_body, other))
+    return touching
 
 
 def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapping[str, Any] | None = None,
