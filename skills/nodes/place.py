@@ -39,16 +39,27 @@ def flip_scene(pieces, assembly, layout, letter: str, table_z: float) -> FlipSce
 
 
 def stand_occupant(pieces, assembly, layout, letter: str) -> str | None:
-    """A piece other than `letter`, not placed, whose last known cubes lie over the regrasp stand."""
+    """A piece other than `letter`, not placed, whose last known cubes lie over the regrasp stand. A piece not
+    seen (UNKNOWN) counts only until a later look: every Perceive that misses a piece looks at the stand (the
+    regrasp area's view is centred on it), so a look after its last sighting that did not find it saw the stand
+    without it. A look is known by the sightings it made (another piece seen after it)."""
     stand = layout.regrasp_stand
     half = np.asarray(stand.size) / 2 + 0.005
     for other, estimate in sorted(pieces.estimates.items()):
         if other == letter or other in assembly.placed_letters or estimate.location is PieceLocation.IN_GRIPPER:
             continue
+        if estimate.location is PieceLocation.UNKNOWN and _looked_since(pieces, other):
+            continue
         xy = np.asarray(estimate.cube_centres)[:, :2] - np.asarray(stand.center)
-        if np.any(np.all(np.abs(xy) <= half, axis=1)):
+        if len(xy) and np.any(np.all(np.abs(xy) <= half, axis=1)):
             return other
     return None
+
+
+def _looked_since(pieces, letter: str) -> bool:
+    """Whether a piece other than `letter` was seen after `letter` was last seen."""
+    since = pieces.estimates[letter].last_seen
+    return any(e.last_seen > since for k, e in pieces.estimates.items() if k != letter)
 
 
 @register_node
