@@ -34,6 +34,10 @@ OBLIQUE_AZIMUTHS = (260.0, 140.0)
 VERIFY_AZIMUTHS = (210.0,)  # the oblique view of the assembly, from the robot's side
 # A top view from the view height sees about this far (m) around its target without the gripper in the way.
 LAST_SEEN_COVERED = 0.08
+# Azimuth offsets (deg) of the stand's oblique view from the direction towards the robot base, tried in order:
+# straight from the base the wrist passes over the shoulder axis (singular: cube seed 7's T, standing tall on
+# the stand, was then seen from above only and fitted as Z), 30 deg either side is reachable.
+STAND_OBLIQUE_OFFSETS = (30.0, -30.0, 60.0)
 
 
 class _Look(StatefulAction):
@@ -41,12 +45,17 @@ class _Look(StatefulAction):
     asks for them; then act on all the views."""
 
     _optional = False  # whether the view under way may be skipped when the arm cannot reach it
+    _fallbacks: list = []  # camera poses to try instead of the view under way when the arm cannot reach it
 
     def _look_target(self) -> tuple[float, float]:
         raise NotImplementedError
 
-    def _go_to(self, target: tuple[float, float] | np.ndarray, optional: bool = False) -> None:
-        # A target is a point on the table to look down at from the view height, or a 4x4 camera pose.
+    def _go_to(self, target: tuple[float, float] | np.ndarray | list[np.ndarray], optional: bool = False) -> None:
+        # A target is a point on the table to look down at from the view height, a 4x4 camera pose, or a list
+        # of camera poses: the first the arm reaches is taken.
+        self._fallbacks = []
+        if isinstance(target, list):
+            target, self._fallbacks = target[0], list(target[1:])
         self._targets.append(target)
         self._optional = optional
         cell = cell_of(self)
@@ -71,7 +80,12 @@ class _Look(StatefulAction):
         outcome = self.runner.poll(self.clock.now())
         if outcome == "running":
             return RUNNING
-        if isinstance(outcome, StepFailure) and not (self._optional and outcome.code in ("no_ik", "singular")):
+        unreachable = isinstance(outcome, StepFailure) and outcome.code in ("no_ik", "singular")
+        if unreachable and self._fallbacks:
+            self._targets.pop()
+            self._go_to(list(self._fallbacks), self._optional)
+            return RUNNING
+        if isinstance(outcome, StepFailure) and not (self._optional and unreachable):
             report(self, outcome.code, outcome.message)
             return FAILURE
         self.read("plan").trajectory_length += self.runner.tcp_travel
@@ -143,7 +157,7 @@ class Perceive(_Look):
         layout = cell_of(self).layout
         stand = layout.regrasp_stand.center
         if not hasattr(self, "_planned"):
-            self._planned: list[tuple[tuple[float, float], bool]] = []
+            self._planned: list[tuple[tuple[float, float] | list[np.ndarray], bool]] = []
             self._obliques = list(self._oblique_poses())
             if self.read("pieces").at(PieceLocation.ON_STAND):
                 self._planned += [(stand, False), (self._stand_oblique(), True)]
@@ -170,9 +184,10 @@ class Perceive(_Look):
         self._planned += [(spot, True) for spot in self._last_seen_spots(missing)]
         return (centre[0] - 0.05, centre[1]), False
 
-    def _stand_oblique(self) -> np.ndarray:
-        """An oblique camera pose at the regrasp stand's top from the robot's side: from straight above, a
-        piece standing tall on the stand shows its top and lower faces as fragments (cube seeds 5026-5036)."""
+    def _stand_oblique(self) -> list[np.ndarray]:
+        """Oblique camera poses at the regrasp stand's top from the robot's side, to try in order: from straight
+        above, a piece standing tall on the stand shows its top and lower faces as fragments (cube seeds
+        5026-5036)."""
         from skills.perception.viewpoints import inspection_poses
 
         layout = cell_of(self).layout
@@ -180,7 +195,8 @@ class Perceive(_Look):
         stand = layout.regrasp_stand
         top = np.array([*stand.center, (layout.table_height if table_z is None else table_z) + stand.height])
         azimuth = float(np.degrees(np.arctan2(-top[1], -top[0])))  # towards the robot base
-        return inspection_poses(top, 1, 0.45, 35.0, azimuths=(azimuth,), top_offsets=())[0]
+        return [inspection_poses(top, 1, 0.45, 35.0, azimuths=(azimuth + offset,), top_offsets=())[0]
+                for offset in STAND_OBLIQUE_OFFSETS]
 
     def _last_seen_spots(self, missing: set[str]) -> list[tuple[float, float]]:
         """Top-view targets where missing pieces were last seen, leaving out those within LAST_SEEN_COVERED of
