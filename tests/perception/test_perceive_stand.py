@@ -40,3 +40,36 @@ def test_perceive_looks_at_the_stand_and_finds_the_piece_there():
     # The staging pieces were seen too (all seven in all).
     assert sorted(run.world.pieces.estimates) == sorted("ABLPTVZ")
     assert all(e.location is not PieceLocation.UNKNOWN for e in run.world.pieces.estimates.values())
+
+
+def test_a_piece_standing_tall_on_the_stand_is_seen_from_the_side_and_identified():
+    # Cube seed 7: T with its bar upright on the stand. From above it shows two top faces (75 and 50 mm up)
+    # that a Z upright fits as well; the oblique view straight from the base is singular, so Perceive must
+    # take one of its reachable alternatives and the side faces must make it a T.
+    run = build_run(MISSION, overrides={"log_path": None})
+    truth = run.backend.ground_truth()
+    run.backend.camera._mounting = truth.camera_mounting.copy()
+    stand = run.backend.layout.regrasp_stand
+    letter = "T"
+    size = truth.domain.pieces[letter].cube_size
+    centres = piece_model(letter).cell_centers() * size / piece_model(letter).cube_size
+    upright = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # the bar (model x) to vertical
+    rotation = rotation_z(0.3) @ upright
+    rotated = centres @ rotation.T
+    assert np.ptp(rotated[:, 2]) > 1.9 * size  # the bar stands upright
+    bottom = float(np.min(rotated[:, 2])) - size / 2
+    pose = make_transform(rotation,
+                          [stand.center[0], stand.center[1], truth.table_z + stand.height - bottom + 0.0003])
+    SimCell(run.backend, run.cell.kin()).set_piece_pose(letter, pose)
+    believed = pose[:3, :3] @ centres.T + pose[:3, 3:4]
+    run.world.pieces.estimates[letter] = PieceEstimate(letter, believed.T, np.eye(6) * 1e-4, 0.0,
+                                                       PieceLocation.ON_STAND, size)
+    report = execute(run)
+    assert report.success, report.summary()
+    look = next(n for n in run.mission.tree if n.type_name == "Perceive")
+    assert len(look.views) >= 3  # staging, stand from above, stand from the side
+    estimate = run.world.pieces.estimates[letter]
+    assert estimate.location is PieceLocation.ON_STAND
+    worst = np.max(np.min(np.linalg.norm(estimate.cube_centres[:, None] - believed.T[None], axis=2), axis=1))
+    assert worst < 0.004
+    assert run.world.pieces.estimates["Z"].location is PieceLocation.ON_TABLE
