@@ -193,6 +193,18 @@ def assembly_point(layout: CellLayout, cell: np.ndarray, table_z: float | None =
     return corner + pitch * (np.asarray(cell, dtype=float) + 0.5)
 
 
+def centring_offset(layout: CellLayout, cube_size: float, target: Iterable[Cell],
+                    grasp_cell: np.ndarray) -> np.ndarray:
+    """The in-plane shift (m) of the grasp point that centres a rigid piece's cubes on its planned cells.
+    The assembly's cells are PLACE_GAP wider apart than the piece's cubes, so a piece set down by its grasp
+    run's cell alone has its far cubes up to 2.4 mm short of their cells (seed 5008: a placed L 3.8 mm off,
+    the next insertion catching its edge); the least-squares fit of the cubes to the cells puts the grasp cell
+    off its own cell by the pitch difference times its distance from the cells' centroid."""
+    cells = np.asarray(sorted(target), dtype=float)
+    pitch_excess = layout.cube_size + PLACE_GAP - cube_size
+    return pitch_excess * (cells.mean(axis=0) - np.asarray(grasp_cell, dtype=float))[:2]
+
+
 def top_down_pose(position: np.ndarray, yaw: float) -> np.ndarray:
     """TCP pose pointing straight down with the closing (x) axis at `yaw` in the table plane."""
     pose = np.eye(4)
@@ -263,6 +275,7 @@ def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: fr
         # The assembly stands on the same table the piece rests on, wherever that table really is.
         floor = grid.origin[2] - grid.cube_size / 2 if table_z is None else table_z
         place_pos = assembly_point(layout, target_centre, floor) + [0.0, 0.0, run.lift]
+        place_pos[:2] += centring_offset(layout, grid.cube_size, target, target_centre)
         place_yaw = pick_yaw - grid.yaw + k * math.pi / 2
         out.append(Transfer(top_down_pose(pick_pos, pick_yaw), top_down_pose(place_pos, place_yaw), run.width, run))
     return out

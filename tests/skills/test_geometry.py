@@ -25,11 +25,11 @@ from world_model.puzzle.placements import placements
 S = DEFAULT_LAYOUT.cube_size
 
 
-def resting_centres(letter: str, yaw: float, xy=(0.3, 0.3), table_z: float = 0.004) -> np.ndarray:
+def resting_centres(letter: str, yaw: float, xy=(0.3, 0.3), table_z: float = 0.004, size: float = S) -> np.ndarray:
     cells = np.array(piece_by_name(letter).cells, dtype=float)
     c, s = math.cos(yaw), math.sin(yaw)
     rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-    return (cells * S) @ rot.T + np.array([xy[0], xy[1], table_z + S / 2])
+    return (cells * size) @ rot.T + np.array([xy[0], xy[1], table_z + size / 2])
 
 
 @given(st.sampled_from(PIECE_LETTERS), st.floats(-math.pi, math.pi))
@@ -39,24 +39,30 @@ def test_grid_recovers_cells_up_to_a_quarter_turn(letter, yaw):
     assert min(c[2] for c in grid.cells) == 0
 
 
-@given(st.sampled_from(PIECE_LETTERS), st.floats(-math.pi, math.pi), st.data())
-def test_transfer_lands_every_cube_on_its_cell(letter, yaw, data):
-    table_z = 0.004
-    centres = resting_centres(letter, yaw, table_z=table_z)
-    grid = resting_grid(centres, S, 0.0)
+@given(st.sampled_from(PIECE_LETTERS), st.floats(-math.pi, math.pi), st.floats(-0.0004, 0.0004), st.data())
+def test_transfer_centres_every_cube_on_its_cell(letter, yaw, size_error, data):
+    # Randomised pieces are a fraction of a millimetre off the nominal cube; the cells are PLACE_GAP wider apart.
+    table_z, size = 0.004, S + size_error
+    centres = resting_centres(letter, yaw, table_z=table_z, size=size)
+    grid = resting_grid(centres, size, 0.0)
     options = [p for p in placements(letter, CUBE.cells) if quarter_turn_to(grid.cells, p.cells) is not None
                and min(c[2] for c in p.cells) == 0]
     target = data.draw(st.sampled_from(options))
-    transfers = plan_transfers(grid, target.cells, frozenset(), DEFAULT_LAYOUT)
+    transfers = plan_transfers(grid, target.cells, frozenset(), DEFAULT_LAYOUT, table_z=table_z)
     if not transfers:
         return
-    t = transfers[0]
-    move = t.place_tcp @ np.linalg.inv(t.pick_tcp)
-    moved = centres @ move[:3, :3].T + move[:3, 3]
     expected = np.array([assembly_point(DEFAULT_LAYOUT, c, table_z) for c in target.cells])
-    err = np.max(np.min(np.linalg.norm(moved[:, None] - expected[None], axis=2), axis=1))
-    assert err <= 3 * PLACE_GAP  # cubes are a cube apart; cells a cube plus the gap (at most 2 cells each way)
-    assert abs(t.place_tcp[2, 2] + 1.0) < 1e-9  # still pointing straight down
+    for t in transfers:
+        move = t.place_tcp @ np.linalg.inv(t.pick_tcp)
+        moved = centres @ move[:3, :3].T + move[:3, 3]
+        nearest = np.argmin(np.linalg.norm(moved[:, None] - expected[None], axis=2), axis=1)
+        assert sorted(nearest.tolist()) == list(range(len(expected)))  # one cube per cell
+        off = moved[:, :2] - expected[nearest, :2]
+        # Centred on the cells whichever run is gripped: no cube is more than its distance from the centroid
+        # (at most 1.3 cells in a cube piece) times the pitch difference off.
+        np.testing.assert_allclose(off.mean(axis=0), 0.0, atol=1e-9)
+        assert np.max(np.linalg.norm(off, axis=1)) <= 1.3 * abs(PLACE_GAP - size_error) + 1e-9
+        assert abs(t.place_tcp[2, 2] + 1.0) < 1e-9  # still pointing straight down
 
 
 def test_an_upright_rotation_is_not_reachable_by_a_top_grasp():
