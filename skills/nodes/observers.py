@@ -14,6 +14,9 @@ COVARIANCE_FLOOR = np.diag([0.0007**2] * 3 + [np.radians(0.8) ** 2] * 3)
 # Above the planned top of the assembly by this much (m) a point is no longer the placed pieces' (2 mm depth
 # noise, a piece seated up to 2 mm high).
 ASSEMBLY_TOP_MARGIN = 0.006
+# Sideways margin (m) around a placed cube's planned box and the fixture: placed pieces sit 1-3 mm off their
+# cells, and the depth noise is 2 mm.
+PLACED_MARGIN = 0.005
 
 
 class CameraObserver:
@@ -28,18 +31,24 @@ class CameraObserver:
         self.seed = seed
         self.settings = DetectionSettings(cube_size=layout.cube_size, excluded_areas=(assembly_area(layout),))
 
-    def observe(self, views: list[View], letters: tuple[str, ...],
-                assembly_top: float | None = None) -> list[PieceObservation]:
-        """Detections of the given letters in the views. With `assembly_top` (base-frame z of the highest
-        placed cube's top), what lies above the assembly is searched too: a piece that fell onto it."""
+    def observe(self, views: list[View], letters: tuple[str, ...], assembly_top: float | None = None,
+                placed_centres: np.ndarray | None = None) -> list[PieceObservation]:
+        """Detections of the given letters in the views. By default the assembly's whole footprint is left out;
+        with `assembly_top` (base-frame z of the highest placed cube's top) only below that top (a piece that
+        fell onto the assembly is found); with `placed_centres` (the placed pieces' planned cube centres, base
+        frame) only the fixture and those cubes: a piece knocked or slipped beside them is found too."""
         from dataclasses import replace
 
         from skills.perception.detection import detect_pieces
         from skills.perception.views import DepthView
 
         depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
-        settings = self.settings if assembly_top is None else replace(
-            self.settings, excluded_below=assembly_top + ASSEMBLY_TOP_MARGIN)
+        settings = self.settings
+        if placed_centres is not None and len(placed_centres):
+            settings = replace(self.settings, excluded_areas=(),
+                               excluded_boxes=placed_boxes(self.layout, np.asarray(placed_centres, dtype=float)))
+        elif assembly_top is not None:
+            settings = replace(self.settings, excluded_below=assembly_top + ASSEMBLY_TOP_MARGIN)
         found = detect_pieces(depth_views, settings, letters=letters, seed=self.seed,
                               stand=self.layout.regrasp_stand)
         out = []
@@ -103,6 +112,24 @@ def assembly_area(layout: CellLayout, margin: float = 0.01) -> tuple[tuple[float
     return low, (ox + side + margin, oy + side + margin)
 
 
+def placed_boxes(layout: CellLayout, placed_centres: np.ndarray,
+                 margin: float = PLACED_MARGIN) -> tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]:
+    """(low xyz, high xyz) boxes of the assembly's known geometry: the L-shaped fixture's two walls and each
+    placed cube's planned box, widened by `margin` (ASSEMBLY_TOP_MARGIN above). The floor is the lowest
+    planned cube's bottom (the measured table)."""
+    s, t, h = layout.cube_size, layout.fixture_thickness, layout.fixture_height
+    ox, oy, _ = layout.assembly_origin
+    floor = float(np.min(placed_centres[:, 2])) - s / 2
+    reach = 3 * s + 0.01  # the walls' length along the assembly, with its widened spacing
+    walls = [((ox - t, oy - t), (ox, oy + reach)), ((ox - t, oy - t), (ox + reach, oy))]
+    boxes = [((lx - margin, ly - margin, floor - margin), (hx + margin, hy + margin, floor + h + ASSEMBLY_TOP_MARGIN))
+             for (lx, ly), (hx, hy) in walls]
+    half = s / 2 + margin
+    for c in placed_centres:
+        boxes.append(((c[0] - half, c[1] - half, c[2] - half), (c[0] + half, c[1] + half, c[2] + s / 2 + ASSEMBLY_TOP_MARGIN)))
+    return tuple(boxes)
+
+
 def planned_pose(model_centres: np.ndarray, target_centres: np.ndarray) -> np.ndarray | None:
     """The model -> base pose whose cube centres fall on `target_centres` (any order; a proper rotation of the
     24 that maps the cube lattice onto itself), or None when no rotation fits within a quarter cube."""
@@ -134,4 +161,4 @@ def _intrinsics(view: View):
     return intrinsics
 
 
-__all__ = ["CameraObserver", "assembly_area", "planned_pose"]
+__all__ = ["CameraObserver", "assembly_area", "placed_boxes", "planned_pose"]

@@ -133,10 +133,20 @@ class Perceive(_Look):
         the assembly built so far (a piece knocked or dropped onto it lies there)."""
         cell, letters = cell_of(self), self._letters()
         top = self._assembly_top()
-        # Observers without the search above the assembly (the test oracle, fault wrappers) take the plain call.
-        if top is not None and "assembly_top" in inspect.signature(cell.observer.observe).parameters:
+        accepts = inspect.signature(cell.observer.observe).parameters
+        # Observers without the search inside the assembly's footprint (the test oracle) take the plain call;
+        # the fault wrapper forwards only the search above it.
+        if top is not None and "placed_centres" in accepts:
+            return cell.observer.observe(views, letters, assembly_top=top, placed_centres=self._placed_centres())
+        if top is not None and "assembly_top" in accepts:
             return cell.observer.observe(views, letters, assembly_top=top)
         return cell.observer.observe(views, letters)
+
+    def _placed_centres(self) -> np.ndarray:
+        # The planned cube centres (base frame) of every piece placed so far.
+        cell, table_z = cell_of(self), self.read("map").table_z
+        return np.array([assembly_point(cell.layout, c, table_z) for p in self.read("assembly").placed
+                         for c in p.cells]).reshape(-1, 3)
 
     def _assembly_top(self) -> float | None:
         # The highest planned cube top of the pieces placed so far (base z), at least the fixture's top.

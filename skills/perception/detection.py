@@ -61,6 +61,9 @@ class DetectionSettings:
     # Base-frame height above which points in the excluded areas are kept (None: the whole column is left
     # out): a piece that fell onto the assembly lies above the pieces placed so far.
     excluded_below: float | None = None
+    # (low xyz, high xyz) base-frame boxes whose points are left out: known geometry such as the fixture and
+    # the placed pieces' planned cubes, so that a piece lying beside or against them is still found.
+    excluded_boxes: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...] = ()
     min_segment_points: int = 60
     max_fit_points: int = 300
     hypotheses_to_fit: int = 6
@@ -164,6 +167,8 @@ def detect_pieces(
         if settings.excluded_below is not None:
             inside &= points[:, 2] <= settings.excluded_below
         in_area &= ~inside
+    for low, high in settings.excluded_boxes:
+        in_area &= ~np.all((points >= low) & (points <= high), axis=1)
     points = points[in_area]
     colors = None if colors is None else colors[in_area]
     if len(points) < MIN_AREA_POINTS:
