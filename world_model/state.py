@@ -142,9 +142,19 @@ def take_out(assembly: AssemblySection, pieces: PiecesSection, letter: str, cube
         pieces.estimates[letter] = PieceEstimate(letter, np.asarray(centres, dtype=float), covariance, time,
                                                  PieceLocation.UNKNOWN, cube_size)
     else:
-        pieces.estimates[letter] = PieceEstimate(letter, np.asarray(cube_centres, dtype=float).copy(), covariance,
-                                                 time, PieceLocation.ON_TABLE, cube_size)
+        set_down(pieces, letter, cube_centres, time, position_sigma, rotation_sigma)
     return removed
+
+
+def set_down(pieces: PiecesSection, letter: str, cube_centres: np.ndarray, time: float,
+             position_sigma: float = 0.01, rotation_sigma: float = 0.2) -> None:
+    """`letter` was set down by the robot: it rests ON_TABLE at `cube_centres` with a grown covariance (dead
+    reckoning until the next look)."""
+    prior = pieces.estimates.get(letter)
+    cube_size = prior.cube_size if prior is not None else 0.025
+    covariance = np.diag([position_sigma**2] * 3 + [rotation_sigma**2] * 3)
+    pieces.estimates[letter] = PieceEstimate(letter, np.asarray(cube_centres, dtype=float).copy(), covariance,
+                                             time, PieceLocation.ON_TABLE, cube_size)
 
 
 @dataclass

@@ -5,7 +5,9 @@ Before the remedy Recover makes the gripper safe: a held piece is set down on a 
 miss the gripper opens where it is and rises, so a piece caught without the grip sensing it (wedged between
 the fingers) stays where it was instead of being carried off by the next move. Taking a misplaced piece out
 (`skills/nodes/take_out.py`) first lifts the later placements out in reverse order until nothing rests on it
-and the fingers have room, sets each down on the staging area and un-places it in the world model; the normal cycle then perceives, plans and places it again.
+and the fingers have room, sets each down on the staging area and un-places it in the world model; the normal cycle then perceives, plans and places it again. The stand
+dead end (no legal placement while a piece sits on the regrasp stand) sets the stand piece back on the table
+(`skills/nodes/clear_stand.py`) with the same set-down steps, before undoing any placement.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from typing import ClassVar
 import numpy as np
 
 from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, MAP_IO, OPERATOR_IO, PIECES_IO, PLAN_IO, cell_of
+from skills.nodes.choose import stand_piece, table_grids
+from skills.nodes.clear_stand import stand_clear_plan, stand_clears_so_far, wants_stand_cleared
 from skills.nodes.geometry import top_down_pose
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal, yaw_of
 from skills.nodes.take_out import set_down_centres, take_out_order, take_out_plan, take_out_steps
@@ -22,7 +26,7 @@ from skills.recovery import RecoveryBudget, Remedy, choose_remedy
 from trees.engine import Param, Port, StatefulAction, Status, register_node
 from world_model.failures import Failure, FailureCategory
 from world_model.robot.tooling import RG2
-from world_model.state import OperatorCommand, PieceLocation, take_out
+from world_model.state import OperatorCommand, PieceLocation, set_down, take_out
 
 TAKE_OUT_GRIP_STEP = 3  # index of the grip among take_out_steps: a failure before it leaves the piece in place
 MAX_BACKTRACKS = 2  # dead ends undone per run by taking the last placed piece out again
@@ -88,6 +92,15 @@ class Recover(StatefulAction):
                      and failure.category in (FailureCategory.PLANNING, FailureCategory.SEQUENCE)
                      and backtracks_so_far(failures.remedies) < MAX_BACKTRACKS
                      and len(failures.remedies) + 1 <= budget.per_run)
+        grids = table_grids(self.read("pieces"), assembly, cell.layout.table_height)
+        on_stand_now = stand_piece(grids, cell.layout, cell.layout.table_height)
+        self.stand_queue: list[str] = []
+        if (wants_stand_cleared(failure, on_stand_now, stand_clears_so_far(failures.remedies))
+                and len(failures.remedies) + 1 <= budget.per_run):
+            # Cheaper than undoing a placement, and the chooser already tried letting the stand piece wait.
+            self.remedy = Remedy.CLEAR_STAND
+            self.stand_queue = [on_stand_now]
+            backtrack = False
         if backtrack:
             # A dead end (no placement of what is left works): undo the last placement and forbid it as the
             # next step, so the chooser builds on differently; bounded by MAX_BACKTRACKS.
@@ -135,7 +148,7 @@ class Recover(StatefulAction):
     def _start_take_out(self, cell) -> Status | None:
         """Plan and start taking the next queued piece out; None when started or nothing is left, else the
         status when it cannot be done (the operator must help)."""
-        assembly, pieces = self.read("assembly"), self.read("pieces")
+        assembly = self.read("assembly")
         table_z = self.read("map").table_z
         floor = cell.layout.table_height if table_z is None else table_z
         while self.take_out_queue:
@@ -143,23 +156,49 @@ class Recover(StatefulAction):
             if letter not in assembly.placed_letters:
                 continue
             plan = take_out_plan(cell.layout, assembly, letter, table_z)
-            known = [e.cube_centres[:, :2] for k, e in pieces.estimates.items()
-                     if e.location is PieceLocation.ON_TABLE and k != letter and len(e.cube_centres)]
-            occupied = np.concatenate(known) if known else np.zeros((0, 2))
-            spot = free_spot(cell.layout.staging, occupied, margin=0.06)
-            steps = None
-            if plan is not None:
-                q_now = cell.arm.joint_positions()
-                for flip in (False, True):
-                    candidate = take_out_steps(plan, spot, floor, cell.motion, closing_flip=flip)
-                    if joint_goal(cell, candidate[1].tcp, q_now, any_closing_direction=False)[0] is not None:
-                        steps = candidate
-                        break
+            spot = self._staging_spot(cell, letter)
+            steps = None if plan is None else self._reachable_steps(cell, plan, spot, floor)
             if steps is None:
                 return self._ask_operator(f"no grasp takes {letter} out of the assembly")
-            self.taking_out = (letter, set_down_centres(plan, spot, floor))
+            self.taking_out = (letter, set_down_centres(plan, spot, floor), False)
             self.runner = StepRunner(cell, steps, self.clock.now())
             return None
+        return None
+
+    def _start_stand_clear(self, cell) -> None:
+        """Start setting the piece on the stand down on a free staging spot (nothing happens when it has no
+        grasp or no reachable one: the next cycle looks again and the budgets bound the loop)."""
+        letter = self.stand_queue.pop(0)
+        pieces = self.read("pieces")
+        table_z = self.read("map").table_z
+        floor = cell.layout.table_height if table_z is None else table_z
+        grid = table_grids(pieces, self.read("assembly"), cell.layout.table_height).get(letter)
+        plan = None if grid is None else stand_clear_plan(letter, grid)
+        if plan is None:
+            return
+        spot = self._staging_spot(cell, letter)
+        steps = self._reachable_steps(cell, plan, spot, floor)
+        if steps is None:
+            return
+        self.taking_out = (letter, set_down_centres(plan, spot, floor), True)
+        self.runner = StepRunner(cell, steps, self.clock.now())
+
+    def _staging_spot(self, cell, letter: str) -> tuple[float, float]:
+        """The free staging spot farthest from every other piece believed on the table."""
+        pieces = self.read("pieces")
+        known = [e.cube_centres[:, :2] for k, e in pieces.estimates.items()
+                 if e.location is PieceLocation.ON_TABLE and k != letter and len(e.cube_centres)]
+        occupied = np.concatenate(known) if known else np.zeros((0, 2))
+        return free_spot(cell.layout.staging, occupied, margin=0.06)
+
+    @staticmethod
+    def _reachable_steps(cell, plan, spot, floor) -> list[Step] | None:
+        """take_out_steps for `plan` with the closing direction that has an IK solution above the piece."""
+        q_now = cell.arm.joint_positions()
+        for flip in (False, True):
+            candidate = take_out_steps(plan, spot, floor, cell.motion, closing_flip=flip)
+            if joint_goal(cell, candidate[1].tcp, q_now, any_closing_direction=False)[0] is not None:
+                return candidate
         return None
 
     def _ask_operator(self, why: str) -> Status:
@@ -177,17 +216,23 @@ class Recover(StatefulAction):
     def _take_out_ended(self, outcome) -> Status | None:
         """Book the piece just handled: set down (on the table, dead reckoning), not found at the grip (its
         location unknown: the next look searches), or left in place when the motion failed before the grip."""
-        letter, centres = self.taking_out
+        letter, centres, from_stand = self.taking_out
         self.taking_out = None
         assembly, pieces = self.read("assembly"), self.read("pieces")
         if not isinstance(outcome, StepFailure):
-            take_out(assembly, pieces, letter, centres, self.clock.now())
+            if from_stand:
+                set_down(pieces, letter, centres, self.clock.now())
+            else:
+                take_out(assembly, pieces, letter, centres, self.clock.now())
             return None
         index = self._failed_index
         if index < TAKE_OUT_GRIP_STEP:
-            self.take_out_queue = []  # the piece is still in the assembly; the next cycle goes on from there
+            self.take_out_queue = []  # the piece is still where it was; the next cycle goes on from there
             return None
-        take_out(assembly, pieces, letter, None, self.clock.now())
+        if from_stand:
+            pieces.set_location(letter, PieceLocation.UNKNOWN)
+        else:
+            take_out(assembly, pieces, letter, None, self.clock.now())
         self.take_out_queue = []
         cell = cell_of(self)
         if cell.gripper.object_detected():
@@ -256,6 +301,10 @@ class Recover(StatefulAction):
             status = self._start_take_out(cell)
             if status is not None and status is not RUNNING:
                 return status
+            if self.runner is not None:
+                return RUNNING
+        if getattr(self, "stand_queue", None):
+            self._start_stand_clear(cell)
             if self.runner is not None:
                 return RUNNING
         if self.clock.now() < self.resume_at - 1e-9:

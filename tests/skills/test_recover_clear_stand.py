@@ -1,0 +1,99 @@
+"""The stand dead end: when to set the piece on the regrasp stand back on the table, the grasp that lifts it off
+the stand, and where its cubes are after the set-down."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from skills.nodes.choose import stand_piece, table_grids
+from skills.nodes.clear_stand import MAX_STAND_CLEARS, stand_clear_plan, stand_clears_so_far, wants_stand_cleared
+from skills.nodes.geometry import RestingGrid
+from skills.nodes.take_out import set_down_centres, take_out_steps
+from skills.recovery import Remedy
+from world_model.cell_layout import DEFAULT_LAYOUT
+from world_model.failures import Failure, FailureCategory
+from world_model.puzzle.pieces import PIECE_LETTERS, piece_by_name
+from world_model.puzzle.rotations import normalize
+from world_model.state import AssemblySection, PieceEstimate, PieceLocation, PiecesSection, set_down
+
+CUBE = 0.025
+STAND_TOP = DEFAULT_LAYOUT.table_height + DEFAULT_LAYOUT.regrasp_stand.height
+
+
+def on_stand_grid(letter: str, yaw: float = 0.3) -> RestingGrid:
+    """`letter` resting flat on the stand's top, its first cube over the stand's centre."""
+    cx, cy = DEFAULT_LAYOUT.regrasp_stand.center
+    return RestingGrid(yaw, np.array([cx, cy, STAND_TOP + CUBE / 2]), normalize(piece_by_name(letter).cells), CUBE)
+
+
+def sequence_failure(piece: str | None = None) -> Failure:
+    return Failure(1.0, FailureCategory.SEQUENCE, "no_legal_placement", "root/choose", "no build order", piece)
+
+
+def test_only_a_sequence_dead_end_with_a_piece_on_the_stand_clears_it_and_only_twice_per_run():
+    assert wants_stand_cleared(sequence_failure(), "T", 0)
+    assert wants_stand_cleared(sequence_failure(), "T", MAX_STAND_CLEARS - 1)
+    assert not wants_stand_cleared(sequence_failure(), "T", MAX_STAND_CLEARS)
+    assert not wants_stand_cleared(sequence_failure(), None, 0)
+    planning = Failure(1.0, FailureCategory.PLANNING, "no_ik", "root/grasp", "no ik", "T")
+    misplaced = Failure(1.0, FailureCategory.PLACEMENT, "misaligned", "root/verify", "off", "T")
+    assert not wants_stand_cleared(planning, "T", 0) and not wants_stand_cleared(misplaced, "T", 0)
+    remedies = [(1.0, "sequence/no_legal_placement", Remedy.CLEAR_STAND.value),
+                (2.0, "placement/misaligned", Remedy.TAKE_OUT.value),
+                (3.0, "sequence/no_legal_placement", Remedy.CLEAR_STAND.value)]
+    assert stand_clears_so_far(remedies) == 2 and stand_clears_so_far([]) == 0
+
+
+def test_the_chooser_sees_a_piece_estimated_on_the_stand_as_the_stand_piece():
+    pieces, assembly = PiecesSection(), AssemblySection("cube", ())
+    grid = on_stand_grid("T")
+    centres = np.array([grid.world(np.array(c, dtype=float)) for c in grid.cells])
+    pieces.estimates["T"] = PieceEstimate("T", centres, np.eye(6) * 1e-6, 0.0, PieceLocation.ON_STAND, CUBE)
+    grids = table_grids(pieces, assembly, DEFAULT_LAYOUT.table_height)
+    assert stand_piece(grids, DEFAULT_LAYOUT, DEFAULT_LAYOUT.table_height) == "T"
+
+
+@given(st.sampled_from(PIECE_LETTERS), st.floats(-np.pi, np.pi))
+def test_the_stand_piece_is_gripped_where_it_rests_and_set_down_flat_on_the_table(letter, yaw):
+    grid = on_stand_grid(letter, yaw)
+    plan = stand_clear_plan(letter, grid)
+    assert plan is not None, f"no grasp lifts {letter} off the stand"
+    centres = np.array([grid.world(np.array(c, dtype=float)) for c in grid.cells])
+    assert np.allclose(plan.centres, centres)
+    grip = plan.transfer.place_tcp
+    assert np.allclose(grip[:3, 2], [0.0, 0.0, -1.0])  # top-down
+    assert centres[:, 2].min() - CUBE / 2 < grip[2, 3] < centres[:, 2].max() + CUBE / 2 + 0.01
+    # The fingers close on the piece: the grip lies within the piece's footprint.
+    assert np.min(np.linalg.norm(centres[:, :2] - grip[:2, 3], axis=1)) <= CUBE * 0.75
+    table_z = DEFAULT_LAYOUT.table_height
+    spot = DEFAULT_LAYOUT.staging.center
+    moved = set_down_centres(plan, spot, table_z)
+    assert np.min(moved[:, 2]) == pytest.approx(table_z + CUBE / 2, abs=1e-6)
+    assert np.allclose(moved - moved[0], centres - centres[0])  # same orientation, only moved
+    steps = take_out_steps(plan, spot, table_z, _Motion())
+    assert [s.name for s in steps][:4] == ["open", "above_piece", "descend", "grasp"]
+    assert np.allclose(steps[2].tcp, grip) and steps[-2].kind == "open"
+
+
+def test_a_set_down_piece_rests_on_the_table_with_a_grown_covariance():
+    pieces = PiecesSection()
+    pieces.estimates["T"] = PieceEstimate("T", np.zeros((4, 3)), np.eye(6) * 1e-8, 0.0, PieceLocation.ON_STAND, CUBE)
+    centres = np.full((4, 3), 0.2)
+    set_down(pieces, "T", centres, 9.0)
+    estimate = pieces.estimates["T"]
+    assert estimate.location is PieceLocation.ON_TABLE and estimate.last_seen == 9.0
+    assert np.allclose(estimate.cube_centres, centres) and estimate.cube_size == CUBE
+    assert estimate.position_sigma == pytest.approx(0.01) and estimate.rotation_sigma == pytest.approx(0.2)
+
+
+class _Motion:
+    finger_clearance = 0.012
+    transport_height = 0.16
+    release_clearance = 0.002
+    grip_squeeze = 0.015
+    grip_force = 15.0
+    grip_settle = 0.15
+    slow_line_speed = 0.08
