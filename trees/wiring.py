@@ -402,12 +402,14 @@ class FaultFilteredObserver:
             # so it passes through unchanged (a blacked-out camera still reaches it as blank frames).
             self.check_assembly = inner.check_assembly
 
-    def observe(self, views: list, letters: tuple[str, ...], assembly_top: float | None = None) -> list:
-        """The inner observations with the active perception faults applied (`assembly_top` as the inner
-        observer's: also search above the assembly built so far)."""
-        if assembly_top is None or "assembly_top" not in inspect.signature(self.inner.observe).parameters:
-            return self._filtered(self.inner.observe(views, letters))
-        return self._filtered(self.inner.observe(views, letters, assembly_top=assembly_top))
+    def observe(self, views: list, letters: tuple[str, ...], assembly_top: float | None = None,
+                placed_centres: np.ndarray | None = None) -> list:
+        """The inner observations with the active perception faults applied; `assembly_top` and `placed_centres`
+        (what the assembly masks out) are the inner observer's, passed on when it takes them."""
+        accepts = inspect.signature(self.inner.observe).parameters
+        extra = {name: value for name, value in (("assembly_top", assembly_top), ("placed_centres", placed_centres))
+                 if value is not None and name in accepts}
+        return self._filtered(self.inner.observe(views, letters, **extra))
 
     def _observe_placed(self, views: list, letter: str, planned_centres: np.ndarray,
                         other_centres: np.ndarray) -> Any:

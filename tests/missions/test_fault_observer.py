@@ -17,8 +17,8 @@ class _Camera:
     def __init__(self) -> None:
         self.calls: list = []
 
-    def observe(self, views, letters, assembly_top=None):
-        self.calls.append(("observe", assembly_top))
+    def observe(self, views, letters, assembly_top=None, placed_centres=None):
+        self.calls.append(("observe", assembly_top, None if placed_centres is None else len(placed_centres)))
         centres = np.array([[0.4, 0.2, 0.0125]])
         return [PieceObservation(letters[0], centres, np.eye(6) * 1e-6, 0.025)]
 
@@ -35,12 +35,12 @@ class _OldCamera:
 def test_forwards_the_assembly_search_and_the_whole_assembly_check():
     camera = _Camera()
     observer = FaultFilteredObserver(camera, _NoFaults())
-    assert observer.observe([], ("V",), assembly_top=0.08)[0].letter == "V"
+    assert observer.observe([], ("V",), assembly_top=0.08, placed_centres=np.zeros((4, 3)))[0].letter == "V"
     assert observer.check_assembly([], [("V", np.zeros((4, 3))), ("L", np.zeros((4, 3)))]) == ["in place"] * 2
-    assert camera.calls == [("observe", 0.08), ("check_assembly", 2)]
+    assert camera.calls == [("observe", 0.08, 4), ("check_assembly", 2)]
 
 
 def test_an_observer_without_the_assembly_search_is_asked_without_it():
     observer = FaultFilteredObserver(_OldCamera(), _NoFaults())
-    assert observer.observe([], ("V",), assembly_top=0.08) == []
+    assert observer.observe([], ("V",), assembly_top=0.08, placed_centres=np.zeros((4, 3))) == []
     assert not hasattr(observer, "check_assembly")
