@@ -136,3 +136,15 @@ def choose_remedy(
     if remedy is Remedy.WAIT_FOR_OPERATOR and not budget.operator_available:
         return Remedy.GIVE_UP
     return remedy
+
+
+# Failures whose motion may have moved a placed piece: a piece that left the gripper (it may have fallen onto
+# the built part), an arm stopped or failed mid-motion, an insertion blocked, a placement found off.
+_DISTURBING = {(FailureCategory.GRASP, "slip"), (FailureCategory.GRASP, "drop"), (FailureCategory.EXECUTION, "stop"),
+               (FailureCategory.EXECUTION, "driver_error"), (FailureCategory.EXECUTION, "timeout"),
+               (FailureCategory.PLACEMENT, "blocked")}
+
+
+def disturbs_assembly(failure: Failure) -> bool:
+    """Whether a failure may have moved pieces already placed (so the assembly is checked before building on)."""
+    return (failure.category, failure.kind) in _DISTURBING

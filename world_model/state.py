@@ -261,6 +261,7 @@ class FailuresSection:
     faults: list[FaultEvent] = field(default_factory=list)
     remedies: list[tuple[float, str, str]] = field(default_factory=list)  # (time, failure kind, remedy)
     pending: Failure | None = None
+    assembly_rechecked: int = 0  # failures of `history` already weighed for a recheck of the built part
 
     def record(self, failure: Failure) -> None:
         """Append a failure and mark it as the one Recover must handle next."""

@@ -21,9 +21,15 @@ from skills.nodes.choose import stand_piece, table_grids
 from skills.nodes.clear_stand import stand_clear_plan, stand_clears_so_far, wants_stand_cleared
 from skills.nodes.geometry import top_down_pose
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal, yaw_of
-from skills.nodes.take_out import set_down_centres, take_out_order, take_out_plan, take_out_steps
-from skills.recovery import RecoveryBudget, Remedy, choose_remedy
-from trees.engine import Param, Port, StatefulAction, Status, register_node
+from skills.nodes.take_out import (
+    absent_from_cells,
+    set_down_centres,
+    take_out_order,
+    take_out_plan,
+    take_out_steps,
+)
+from skills.recovery import RecoveryBudget, Remedy, choose_remedy, disturbs_assembly
+from trees.engine import Condition, Param, Port, StatefulAction, Status, register_node
 from world_model.failures import Failure, FailureCategory
 from world_model.robot.tooling import RG2
 from world_model.state import OperatorCommand, PieceLocation, set_down, take_out
@@ -122,6 +128,12 @@ class Recover(StatefulAction):
             return self._finish_give_up()
         if self.remedy is Remedy.OTHER_PLACEMENT and plan.placement is not None:
             plan.rejected.add((plan.placement.letter, plan.placement.cells))
+        # Every piece the same Verify found off its cells (Recover handles the worst; the others are off too).
+        self.off = set() if backtrack else {
+            f.piece for f in failures.history if f.time == failure.time and f.category is FailureCategory.PLACEMENT
+            and f.kind == "misaligned"}
+        self.absent = {f.piece for f in failures.history if f.piece in self.off and f.time == failure.time
+                       and absent_from_cells(f.message)}
         if self.remedy is Remedy.TAKE_OUT:
             letter = assembly.placed[-1].letter if backtrack else failure.piece
             self.take_out_queue = list(take_out_order(cell.layout, assembly, letter, self.read("map").table_z))
@@ -154,6 +166,9 @@ class Recover(StatefulAction):
         while self.take_out_queue:
             letter = self.take_out_queue.pop(0)
             if letter not in assembly.placed_letters:
+                continue
+            if letter in self.absent:
+                take_out(assembly, self.read("pieces"), letter, None, self.clock.now())  # nothing there to grip
                 continue
             plan = take_out_plan(cell.layout, assembly, letter, table_z)
             spot = self._staging_spot(cell, letter)
@@ -227,6 +242,10 @@ class Recover(StatefulAction):
             return None
         index = self._failed_index
         if index < TAKE_OUT_GRIP_STEP:
+            if not from_stand and letter in self.off:
+                # Known off its cells: building on it fails again (the same piece reported misplaced after
+                # every take-out); as not seen, the next look finds it where it really lies.
+                take_out(assembly, pieces, letter, None, self.clock.now())
             self.take_out_queue = []  # the piece is still where it was; the next cycle goes on from there
             return None
         if from_stand:
@@ -369,3 +388,20 @@ class WaitForCommand(StatefulAction):
     def on_halted(self) -> None:
         """Stop waiting."""
         self.read("operator").waiting_for = ""
+
+
+@register_node
+class AssemblyMayBeDisturbed(Condition):
+    """SUCCESS once after failures that may have moved placed pieces (a slip, an arm stopped mid-motion, a
+    blocked insertion), while pieces are placed: put it before a Verify so the next cycle checks the built part
+    before building on a piece knocked off its cells (faults_demo seed 7: V knocked 22 mm, then Z lowered onto
+    it)."""
+
+    PORTS: ClassVar[tuple[Port, ...]] = (FAILURES_IO, ASSEMBLY_IO)
+
+    def check(self) -> bool:
+        """Whether a failure since the last check may have disturbed the assembly (each failure weighed once)."""
+        failures = self.read("failures")
+        fresh = failures.history[failures.assembly_rechecked:]
+        failures.assembly_rechecked = len(failures.history)
+        return bool(self.read("assembly").placed) and any(disturbs_assembly(f) for f in fresh)

@@ -108,3 +108,14 @@ def take_out_steps(plan: TakeOutPlan, spot_xy: tuple[float, float], table_z: flo
         Step("release", "open", width=open_width),
         Step("retract", "line", tcp=at_height(down, high)),
     ]
+
+
+# Verify's wording (skills/nodes/perceive.py) for a piece with nothing of it left at its cells; one place, so a
+# change of wording fails tests/skills/test_recovery.py.
+ABSENT_PHRASES = ("is not seen in the assembly", "nothing of it is left")
+
+
+def absent_from_cells(message: str) -> bool:
+    """Whether Verify's report says nothing of the piece is at its planned cells (a grip there would close on
+    nothing or on a neighbour, so the piece is un-placed as not seen and the next look searches for it)."""
+    return any(phrase in message for phrase in ABSENT_PHRASES)

@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from skills.recovery import SYMPTOMS, RecoveryBudget, Remedy, Symptom, choose_remedy, classify
-from world_model.failures import FAILURE_KINDS, FailureCategory
+from world_model.failures import FAILURE_KINDS, Failure, FailureCategory
 
 
 @given(st.sampled_from(sorted(SYMPTOMS)))
@@ -76,3 +76,35 @@ def test_a_misplaced_piece_is_taken_out_twice_then_the_operator_decides():
     assert choose_remedy(misplaced, [f("misplaced", "T")] * 2, piece_placed=True) is Remedy.TAKE_OUT
     # Not in the assembly (it fell off on the way in): find it again.
     assert choose_remedy(misplaced, [], piece_placed=False) is Remedy.REPERCEIVE
+
+
+def test_only_failures_that_can_move_placed_pieces_ask_for_a_recheck_of_the_assembly():
+    from skills.recovery import disturbs_assembly
+
+    def failure(category, kind):
+        return Failure(1.0, category, kind, "root/x", "m", "V")
+
+    assert disturbs_assembly(failure(FailureCategory.GRASP, "slip"))
+    assert disturbs_assembly(failure(FailureCategory.EXECUTION, "driver_error"))
+    assert disturbs_assembly(failure(FailureCategory.EXECUTION, "stop"))
+    assert not disturbs_assembly(failure(FailureCategory.GRASP, "miss"))  # the piece stayed where it lay
+    assert not disturbs_assembly(failure(FailureCategory.PERCEPTION, "missed"))
+    assert not disturbs_assembly(failure(FailureCategory.PLACEMENT, "misaligned"))  # already a Verify's finding
+    assert not disturbs_assembly(failure(FailureCategory.SEQUENCE, "no_legal_placement"))
+
+
+def test_verify_reports_of_a_piece_gone_from_its_cells_are_told_from_a_piece_slightly_off():
+    from skills.nodes.take_out import absent_from_cells
+
+    assert absent_from_cells("piece L is not seen in the assembly")
+    assert absent_from_cells("piece Z (placed earlier) is out of its cells: the views see through 60 % of its "
+                             "visible planned surface; nothing of it is left within 12 mm of its cells")
+    assert not absent_from_cells("piece Z is 9.7 mm off its cells")
+    # The phrases are Verify's own wording: a rewording in skills/nodes/perceive.py must fail here.
+    import inspect
+
+    import skills.nodes.perceive as perceive
+    from skills.nodes.take_out import ABSENT_PHRASES
+
+    source = inspect.getsource(perceive)
+    assert all(phrase in source for phrase in ABSENT_PHRASES)

@@ -3,12 +3,19 @@
 # graspable choice or the figure is not the cube), plans the next transfer (the top-down insertion, or when the
 # piece's rest cannot reach the placement, a flip onto the regrasp stand), checks it against the singularity
 # guard, executes it and verifies an inserted piece (a flip ends the cycle: the next one looks again and picks
-# the piece from the stand); a failed cycle goes to Recover, which gives up when its budget is spent.
+# the piece from the stand); a failed cycle goes to Recover, which gives up when its budget is spent. A cycle
+# after a failure that may have moved placed pieces (a slip, an arm stopped mid-motion) first verifies the
+# assembly, so a knocked piece is taken out instead of built on.
 description: Shared assembly subtrees.
 subtrees:
   PlaceOne:
     Sequence:
       children:
+        - Fallback:  # after a slip or an arm stopped mid-motion, check the built part before building on it
+            name: recheck
+            children:
+              - Inverter: {child: AssemblyMayBeDisturbed}
+              - Verify: {name: recheck_assembly}
         - Perceive: {name: look}
         - Fallback:
             name: choose
