@@ -8,8 +8,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from skills.nodes.cell import MotionSettings
 from skills.nodes.choose import stand_piece, table_grids
-from skills.nodes.clear_stand import MAX_STAND_CLEARS, stand_clear_plan, stand_clears_so_far, wants_stand_cleared
+from skills.nodes.clear_stand import (
+    MAX_STAND_CLEARS,
+    stand_clear_plan,
+    stand_clears_so_far,
+    wants_stand_cleared,
+)
 from skills.nodes.geometry import RestingGrid
 from skills.nodes.take_out import set_down_centres, take_out_steps
 from skills.recovery import Remedy
@@ -73,7 +79,7 @@ def test_the_stand_piece_is_gripped_where_it_rests_and_set_down_flat_on_the_tabl
     moved = set_down_centres(plan, spot, table_z)
     assert np.min(moved[:, 2]) == pytest.approx(table_z + CUBE / 2, abs=1e-6)
     assert np.allclose(moved - moved[0], centres - centres[0])  # same orientation, only moved
-    steps = take_out_steps(plan, spot, table_z, _Motion())
+    steps = take_out_steps(plan, spot, table_z, MotionSettings())
     assert [s.name for s in steps][:4] == ["open", "above_piece", "descend", "grasp"]
     assert np.allclose(steps[2].tcp, grip) and steps[-2].kind == "open"
 
@@ -87,13 +93,3 @@ def test_a_set_down_piece_rests_on_the_table_with_a_grown_covariance():
     assert estimate.location is PieceLocation.ON_TABLE and estimate.last_seen == 9.0
     assert np.allclose(estimate.cube_centres, centres) and estimate.cube_size == CUBE
     assert estimate.position_sigma == pytest.approx(0.01) and estimate.rotation_sigma == pytest.approx(0.2)
-
-
-class _Motion:
-    finger_clearance = 0.012
-    transport_height = 0.16
-    release_clearance = 0.002
-    grip_squeeze = 0.015
-    grip_force = 15.0
-    grip_settle = 0.15
-    slow_line_speed = 0.08

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from skills.nodes.cell import MotionSettings
 from skills.nodes.geometry import RestingGrid, assembly_point
 from skills.nodes.sequence import figure_solutions, plan_sequence
 from skills.nodes.take_out import set_down_centres, take_out_order, take_out_plan, take_out_steps
@@ -80,19 +81,10 @@ def test_the_last_placed_piece_can_be_gripped_where_it_sits_and_set_down(upto):
     moved = set_down_centres(plan, (0.3, 0.3), table_z)
     assert np.min(moved[:, 2]) == pytest.approx(table_z + 0.0125, abs=1e-6)
     assert np.allclose(moved - moved[0], expected - expected[0])
-    steps = take_out_steps(plan, (0.3, 0.3), table_z, _Motion())
+    steps = take_out_steps(plan, (0.3, 0.3), table_z, MotionSettings())
     assert [s.name for s in steps][:4] == ["open", "above_piece", "descend", "grasp"]
     assert steps[4].held is True and steps[-2].kind == "open"
 
-
-class _Motion:
-    finger_clearance = 0.012
-    transport_height = 0.16
-    release_clearance = 0.002
-    grip_squeeze = 0.015
-    grip_force = 15.0
-    grip_settle = 0.15
-    slow_line_speed = 0.08
 
 
 @given(st.integers(0, 6))
