@@ -8,6 +8,15 @@
 # assembly, so a knocked piece is taken out instead of built on.
 description: Shared assembly subtrees.
 subtrees:
+  Calibrate:  # a motion fault during calibration is recovered (wait out a stop, ...), then calibration restarts
+    Retry:
+      name: calibration
+      num_attempts: 3
+      child:
+        Fallback:
+          children:
+            - CalibrateHandEye: {name: extrinsics, mode: calibrate}
+            - ForceFailure: {child: {Recover: {name: recover_calibration}}}
   PlaceOne:
     Sequence:
       children:
@@ -34,7 +43,7 @@ subtrees:
     Sequence:
       children:
         - WaitForCommand: {name: start, command: start}
-        - CalibrateHandEye: {name: extrinsics, mode: calibrate}  # hand-eye on the table's chessboard first
+        - Calibrate: {name: calibrate, autoremap: true}  # hand-eye on the table's chessboard first
         - Fallback:
             name: build
             children:
