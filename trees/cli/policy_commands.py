@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 
@@ -101,6 +102,18 @@ def _fail(message: str) -> int:
     return 2
 
 
+
+# Numeric `soma train` options: (argument, DQNConfig field, valid, what is expected), all checked the same way.
+NUMERIC_OVERRIDES: tuple[tuple[str, str, Callable[[float], bool], str], ...] = (
+    ("demos", "demo_episodes", lambda v: v >= 0, ">= 0"),
+    ("demo_loss_weight", "demo_loss_weight", lambda v: v >= 0, ">= 0"),
+    ("pretrain_updates", "pretrain_updates", lambda v: v >= 0, ">= 0"),
+    ("batch_size", "batch_size", lambda v: v >= 1, ">= 1"),
+    ("epsilon_start", "epsilon_start", lambda v: 0 <= v <= 1, "in [0, 1]"),
+    ("buffer", "buffer_size", lambda v: v >= 1000, ">= 1000"),
+    ("promote_at", "promote_threshold", lambda v: 0 < v <= 1, "in (0, 1]"),
+)
+
 def _train(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
@@ -126,40 +139,19 @@ def _train(args: argparse.Namespace) -> int:
         if not widths or min(widths) < 1:
             return _fail(f"--hidden must be positive integers separated by commas, got {args.hidden!r}")
         changes["hidden"] = widths
-    if args.demos is not None:
-        if args.demos < 0:
-            return _fail(f"--demos must be >= 0, got {args.demos}")
-        changes["demo_episodes"] = args.demos
+    for option, field, valid, expected in NUMERIC_OVERRIDES:
+        value = getattr(args, option)
+        if value is None:
+            continue
+        if not valid(value):
+            return _fail(f"--{option.replace('_', '-')} must be {expected}, got {value}")
+        changes[field] = value
     if args.demonstrator is not None:
         changes["demonstrator"] = args.demonstrator
-    if args.demo_loss_weight is not None:
-        if args.demo_loss_weight < 0:
-            return _fail(f"--demo-loss-weight must be >= 0, got {args.demo_loss_weight}")
-        changes["demo_loss_weight"] = args.demo_loss_weight
-    if args.pretrain_updates is not None:
-        if args.pretrain_updates < 0:
-            return _fail(f"--pretrain-updates must be >= 0, got {args.pretrain_updates}")
-        changes["pretrain_updates"] = args.pretrain_updates
-    if args.batch_size is not None:
-        if args.batch_size < 1:
-            return _fail(f"--batch-size must be >= 1, got {args.batch_size}")
-        changes["batch_size"] = args.batch_size
-    if args.epsilon_start is not None:
-        if not 0 <= args.epsilon_start <= 1:
-            return _fail(f"--epsilon-start must be in [0, 1], got {args.epsilon_start}")
-        changes["epsilon_start"] = args.epsilon_start
-    if args.buffer is not None:
-        if args.buffer < 1000:
-            return _fail(f"--buffer must be >= 1000, got {args.buffer}")
-        changes["buffer_size"] = args.buffer
     if args.no_curriculum:
         changes["curriculum"] = False
     if args.no_mask:
         changes["use_mask"] = False
-    if args.promote_at is not None:
-        if not 0 < args.promote_at <= 1:
-            return _fail(f"--promote-at must be in (0, 1], got {args.promote_at}")
-        changes["promote_threshold"] = args.promote_at
     if args.epsilon_episodes is not None:
         changes["epsilon_decay_episodes"] = args.epsilon_episodes
     if args.final_mix is not None:
