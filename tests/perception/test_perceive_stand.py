@@ -15,21 +15,30 @@ from world_model.state import PieceEstimate, PieceLocation
 MISSION = Path(__file__).with_name("perceive_only.yaml")
 
 
-def test_perceive_looks_at_the_stand_and_finds_the_piece_there():
+def _run_with_piece_on_stand(letter: str, rotation: np.ndarray, belief_offset: float = 0.0):
+    """A perceive-only run with `letter` resting on the stand's top (truth) and believed ON_STAND there, shifted
+    by `belief_offset` m; returns the run, the piece's true pose and its true cube centres (3 x n)."""
     run = build_run(MISSION, overrides={"log_path": None})
     truth = run.backend.ground_truth()
     # Skip the calibration (its own test): the camera reports its true mounting here.
     run.backend.camera._mounting = truth.camera_mounting.copy()
     stand = run.backend.layout.regrasp_stand
-    letter = "L"
-    model = piece_model(letter)
     size = truth.domain.pieces[letter].cube_size
-    bottom = (float(np.min(model.cell_centers()[:, 2])) - model.cube_size / 2) * size / model.cube_size
-    pose = make_transform(rotation_z(-0.4), [stand.center[0], stand.center[1], truth.table_z + stand.height - bottom + 0.0003])
+    model = piece_model(letter)
+    centres = model.cell_centers() * size / model.cube_size
+    bottom = float(np.min((centres @ rotation.T)[:, 2])) - size / 2
+    pose = make_transform(rotation, [stand.center[0], stand.center[1], truth.table_z + stand.height - bottom + 0.0003])
     SimCell(run.backend, run.cell.kin()).set_piece_pose(letter, pose)
-    believed = pose[:3, :3] @ (model.cell_centers() * size / model.cube_size).T + pose[:3, 3:4]
-    run.world.pieces.estimates[letter] = PieceEstimate(letter, believed.T + 0.004, np.eye(6) * 1e-4, 0.0,
-                                                       PieceLocation.ON_STAND, size)
+    true_centres = pose[:3, :3] @ centres.T + pose[:3, 3:4]
+    run.world.pieces.estimates[letter] = PieceEstimate(letter, true_centres.T + belief_offset, np.eye(6) * 1e-4,
+                                                       0.0, PieceLocation.ON_STAND, size)
+    return run, pose, true_centres
+
+
+def test_perceive_looks_at_the_stand_and_finds_the_piece_there():
+    letter = "L"
+    run, pose, _ = _run_with_piece_on_stand(letter, rotation_z(-0.4), belief_offset=0.004)
+    stand = run.backend.layout.regrasp_stand
     report = execute(run)
     assert report.success, report.summary()
     look = next(n for n in run.mission.tree if n.type_name == "Perceive")
@@ -46,24 +55,11 @@ def test_a_piece_standing_tall_on_the_stand_is_seen_from_the_side_and_identified
     # Cube seed 7: T with its bar upright on the stand. From above it shows two top faces (75 and 50 mm up)
     # that a Z upright fits as well; the oblique view straight from the base is singular, so Perceive must
     # take one of its reachable alternatives and the side faces must make it a T.
-    run = build_run(MISSION, overrides={"log_path": None})
-    truth = run.backend.ground_truth()
-    run.backend.camera._mounting = truth.camera_mounting.copy()
-    stand = run.backend.layout.regrasp_stand
     letter = "T"
-    size = truth.domain.pieces[letter].cube_size
-    centres = piece_model(letter).cell_centers() * size / piece_model(letter).cube_size
     upright = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # the bar (model x) to vertical
-    rotation = rotation_z(0.3) @ upright
-    rotated = centres @ rotation.T
-    assert np.ptp(rotated[:, 2]) > 1.9 * size  # the bar stands upright
-    bottom = float(np.min(rotated[:, 2])) - size / 2
-    pose = make_transform(rotation,
-                          [stand.center[0], stand.center[1], truth.table_z + stand.height - bottom + 0.0003])
-    SimCell(run.backend, run.cell.kin()).set_piece_pose(letter, pose)
-    believed = pose[:3, :3] @ centres.T + pose[:3, 3:4]
-    run.world.pieces.estimates[letter] = PieceEstimate(letter, believed.T, np.eye(6) * 1e-4, 0.0,
-                                                       PieceLocation.ON_STAND, size)
+    run, _, believed = _run_with_piece_on_stand(letter, rotation_z(0.3) @ upright)
+    size = run.backend.ground_truth().domain.pieces[letter].cube_size
+    assert np.ptp(believed[2]) > 1.9 * size  # the bar stands upright
     report = execute(run)
     assert report.success, report.summary()
     look = next(n for n in run.mission.tree if n.type_name == "Perceive")
