@@ -25,12 +25,11 @@ import numpy as np
 from trees.engine import BaseObserver, Status, TickEvent
 from trees.mission import Mission, MissionError, error_at, load_mission
 from trees.run_log import LoggedCamera, RunLogFeed
+from trees.safety_monitor import SafetyCounters, count_new_contacts
 from world_model.failures import FailureCategory
 from world_model.puzzle.pieces import PIECE_LETTERS
 from world_model.state import PieceLocation, WorldModel
 
-ROBOT_BODIES = ("base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "rg2", "d435i")
-FINGER_BODIES = ("finger_l_body", "finger_r_body")
 PLACED_TOLERANCE = 0.006  # m: a placed piece counts when every cube is within this of its cell centre
 
 
@@ -152,16 +151,6 @@ def _in_view(view: Any, points: np.ndarray) -> bool:
 
 
 @dataclass
-class SafetyCounters:
-    """What the monitors saw during a run (from the before-tick hook)."""
-
-    joint_limit_violations: int = 0
-    collisions: int = 0
-    collision_pairs: set = field(default_factory=set)
-    _touching: set = field(default_factory=set)
-
-
-@dataclass
 class RunReport:
     """How one run went, in the numbers the trial tables use."""
 
@@ -262,45 +251,10 @@ class Run:
         limits = self.cell.kin().limits
         if not limits.within_soft(robot.joints, 1e-3):
             self.safety.joint_limit_violations += 1
-        self._check_contacts()
+        target = self.world.plan.grasp.letter if self.world.plan.grasp is not None else None
+        count_new_contacts(self.safety, self.backend.world, f"piece_{target}" if target else None)
         if self.log_feed is not None:
             self.log_feed.feed(self.world, arm.joint_names)
-
-    def _check_contacts(self) -> None:
-        # Evaluation-only monitor: the true contacts of the simulator, never seen by skills.
-        world = self.backend.world
-        m, d = world.model, world.data
-        pairs = [(m.body(int(m.geom_bodyid[c.geom1])).name, m.body(int(m.geom_bodyid[c.geom2])).name)
-                 for c in d.contact[: d.ncon]]
-        target = self.world.plan.grasp.letter if self.world.plan.grasp is not None else None
-        touching = robot_contacts(pairs, f"piece_{target}" if target else None)
-        new = touching - self.safety._touching
-        self.safety.collisions += len(new)
-        self.safety.collision_pairs |= new
-        self.safety._touching = touching
-
-
-def robot_contacts(pairs: list[tuple[str, str]], target: str | None = None) -> set[tuple[str, str]]:
-    """The (robot body, other body) contacts among simulator body pairs that count as collisions.
-
-    Arm links, the housing and the camera touching anything count. A finger touching a piece is a grasp, not a
-    collision, when the piece is the planned grasp's `target` or when both fingers touch it (a piece held for a
-    set-down or a take-out has no planned grasp). The carried piece's own contacts are not counted here.
-    """
-    fingers: dict[str, set[str]] = {f: set() for f in FINGER_BODIES}
-    for a, b in pairs:
-        for finger, other in ((a, b), (b, a)):
-            if finger in fingers:
-                fingers[finger].add(other)
-    gripped = {b for b in set.intersection(*fingers.values()) if b.startswith("piece_")} | ({target} if target else set())
-    touching = set()
-    for a, b in pairs:
-        for robot_body, other in ((a, b), (b, a)):
-            if other in ROBOT_BODIES or other in FINGER_BODIES:
-                continue
-            if robot_body in ROBOT_BODIES or (robot_body in FINGER_BODIES and other not in gripped):
-                touching.add((robot_body, other))
-    return touching
 
 
 def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapping[str, Any] | None = None,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from trees.wiring import robot_contacts
+from trees.safety_monitor import robot_contacts
 
 L, R = "finger_l_body", "finger_r_body"
 
