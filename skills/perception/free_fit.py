@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.spatial import cKDTree
 
-from skills.perception.piece_models import PieceModel
+from skills.perception.piece_models import PieceModel, symmetric_rotation_error
 from skills.perception.registration import ModelFit, RegistrationSettings, register_to_model
 from skills.perception.rigid import apply, invert, make_transform
 from skills.perception.views import DepthView
@@ -23,8 +23,7 @@ from world_model.puzzle.rotations import ROTATIONS
 
 _AXIS_TOLERANCE = np.radians(12.0)  # a normal this close to an axis supports it
 _NEIGHBOURS = 10  # points per local plane fit for the normals
-_REFINED = 4  # best pre-scored poses per letter that are registered, unshifted and shifted each
-_SHIFTED = 6  # best orientations per letter tried at half-cube shifts
+_DISTINCT = 4  # best pre-scored orientations per letter (distinct modulo symmetry) that are registered
 _SHIFTS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], dtype=float)
 # Wider than the grid hypotheses' 8 mm: the centroid placement from a partial view is a few mm off.
 _FREE_REGISTRATION = RegistrationSettings(correspondence_distance=0.012, max_iterations=60)
@@ -78,16 +77,41 @@ def _facing_surface(model: PieceModel, rotation: np.ndarray, cameras: np.ndarray
     return surface[facing] if facing.any() else surface
 
 
+def _settle_translation(pose: np.ndarray, model: PieceModel, probe: np.ndarray, steps: int = 3) -> np.ndarray:
+    # Translation-only ICP: the centroid of the faces a camera should see is several mm off the centroid of
+    # the faces it did see (uneven point density over the views), enough to rank a wrong orientation first.
+    pose = pose.copy()
+    for _ in range(steps):
+        local = apply(invert(pose), probe)
+        _, index = model.tree.query(local)
+        pose[:3, 3] += pose[:3, :3] @ np.mean(local - model.surface[index], axis=0)
+    return pose
+
+
+def _distinct(scored: list, model: PieceModel, count: int, tolerance: float = np.radians(20.0)) -> list:
+    # The best-ranked entries whose orientations differ modulo the piece's symmetry: the three lattice frames
+    # are near copies, and symmetric lattice rotations are the same pose, so the top few are often one pose.
+    kept: list = []
+    for entry in scored:
+        rotation = entry[1][:3, :3]
+        if all(symmetric_rotation_error(model, other[1][:3, :3], rotation) > tolerance for other in kept):
+            kept.append(entry)
+            if len(kept) == count:
+                break
+    return kept
+
+
 def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Sequence[DepthView],
                     rng: np.random.Generator, max_points: int = 300) -> list[tuple[str, ModelFit]]:
-    """Registered fits of every candidate letter in the orientations the segment's normals allow, best few
-    per letter, each as (letter, fit); the caller judges them."""
+    """Registered fits of every candidate letter in the orientations the segment's normals allow, a few
+    distinct orientations per letter, each as (letter, fit); the caller judges them."""
     if len(points) > max_points:
         points = points[rng.choice(len(points), max_points, replace=False)]
     cameras = np.array([v.camera_to_base[:3, 3] for v in views])
     centre = points.mean(axis=0)
     probe = points[:: max(1, len(points) // 100)]
     observed = cKDTree(points)
+    frames = lattice_frames(points)
 
     def chamfer(pose: np.ndarray, facing: np.ndarray) -> float:
         # Both ways: the points on the model, and the model faces the cameras should see on the points (one
@@ -99,23 +123,24 @@ def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Se
     out = []
     for letter, model in models.items():
         scored = []
-        for frame in lattice_frames(points):
+        for frame in frames:
             for lattice in ROTATIONS:
                 rotation = frame @ np.asarray(lattice, dtype=float)
                 facing = _facing_surface(model, rotation, cameras, centre)
-                pose = make_transform(rotation, centre - facing.mean(axis=0))
+                pose = _settle_translation(make_transform(rotation, centre - facing.mean(axis=0)), model, probe)
                 scored.append((chamfer(pose, facing), pose, facing))
         scored.sort(key=lambda item: item[0])
-        # The centroid of a partial view is up to half a cube off: shift the best orientations along their
-        # own cube axes by half cubes before refining (registration alone settles into the next lattice step).
-        shifted = []
-        for _, pose, facing in scored[:_SHIFTED]:
-            for step in _SHIFTS:
-                moved = pose.copy()
-                moved[:3, 3] += pose[:3, :3] @ (step * model.cube_size / 2)
-                shifted.append((chamfer(moved, facing), moved))
-        shifted.sort(key=lambda item: item[0])
-        starts = [pose for _, pose, _ in scored[:_REFINED]] + [pose for _, pose in shifted[:_REFINED]]
+        starts = []
+        for _, pose, facing in _distinct(scored, model, _DISTINCT):
+            # Translation settling can stop a lattice step off: try half-cube shifts along the piece's own
+            # axes and register from the settled pose and from the best shift.
+            moved = [pose.copy() for _ in _SHIFTS]
+            for step, candidate in zip(_SHIFTS, moved, strict=True):
+                candidate[:3, 3] += pose[:3, :3] @ (step * model.cube_size / 2)
+            best = min(moved, key=lambda candidate: chamfer(candidate, facing))
+            starts.append(pose)
+            if not np.allclose(best, pose):
+                starts.append(best)
         for pose in starts:
             out.append((letter, register_to_model(points, model, pose, _FREE_REGISTRATION)))
     return out
