@@ -48,8 +48,9 @@ class DQNConfig:
     demo_margin: float = 0.8
     demo_loss_weight: float = 1.0
     demo_margin_rows: int = 0            # > 0: the margin loss uses at most this many demo rows per batch
-    demonstrator: str = "random"         # agent mode: "random" or "consistent" (demonstrations.py)
+    demonstrator: str = "random"         # agent mode: "random", "consistent" or "exhaustive" (demonstrations.py)
     pretrain_updates: int = 0            # DQfD pre-training: updates on demonstration batches before acting
+    margin_priority: bool = False        # demo priorities also grow with the large-margin violation (hard states)
     curriculum: bool = True
     promote_threshold: float = 0.9
     promote_window: int = 200
@@ -149,6 +150,7 @@ class MaskedDQN:
             demo_rows = demo_rows[: cfg.demo_margin_rows]  # the batch is already a random sample
         demo = torch.zeros(len(batch["demo"]), dtype=torch.bool)
         demo[torch.from_numpy(demo_rows)] = True
+        priority = td.detach().abs()
         if demo.any() and cfg.demo_loss_weight > 0:
             legal = torch.from_numpy(legal_masks_compact(batch["occ"][demo.numpy()], batch["rem"][demo.numpy()],
                                                          batch["cur"][demo.numpy()], self.mask))
@@ -157,6 +159,9 @@ class MaskedDQN:
             best_other = (q_demo + margin).max(dim=1).values
             large_margin = best_other - q[demo]
             loss = loss + cfg.demo_loss_weight * large_margin.mean()
+            if cfg.margin_priority:
+                # Replay the demonstrations whose move does not win yet more often, not only those with big TD error.
+                priority[demo] += large_margin.detach()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         nn.utils.clip_grad_norm_(self.online.parameters(), cfg.grad_clip)
@@ -164,7 +169,7 @@ class MaskedDQN:
         self.updates += 1
         if cfg.target_update_episodes <= 0 and self.updates % cfg.target_update_steps == 0:
             self.sync_target()
-        return float(loss.item()), td.detach().abs().numpy()
+        return float(loss.item()), priority.numpy()
 
     def sync_target(self) -> None:
         """Copy the online weights into the target network."""

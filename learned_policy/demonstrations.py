@@ -8,6 +8,8 @@ completion exists (`expectimax.agent_completion_table`), the one with the highes
 ties to the lowest action index. Many moves are optimal in agent mode, and the large-margin loss
 ("the demonstrated move beats every other") is only well-posed when the demonstrator is a function
 of the state; the random demonstrator picks different optimal moves in the same state.
+"exhaustive" (exhaustive.py): the consistent demonstrator's move in every completable executable state
+once (24,061 states), coverage by construction instead of by sampling.
 Random mode: the pieces' arrival order is not the agent's to choose, so the demonstrator is the exact
 expectimax policy (learned_policy.expectimax) playing random-order episodes.
 """
@@ -21,7 +23,7 @@ from learned_policy.curriculum import ALL_PIECES, cube_solutions, random_build_o
 from learned_policy.masks import PAPER_MASK, MaskConfig
 from learned_policy.reward import PAPER_REWARD, PlacementHistory, RewardConfig, advance_history, reward_terms
 
-DEMONSTRATORS: tuple[str, ...] = ("random", "consistent")
+DEMONSTRATORS: tuple[str, ...] = ("random", "consistent", "exhaustive")
 
 
 def demonstration_transitions(order: str, episodes: int, rng: np.random.Generator,
@@ -29,6 +31,10 @@ def demonstration_transitions(order: str, episodes: int, rng: np.random.Generato
                               demonstrator: str = "random") -> dict[str, np.ndarray]:
     """Replay columns (occ, rem, cur, action, reward, next_*, done, demo) of `episodes` planner episodes."""
     starts: list[tuple[int, int]] | None = None
+    if order == "agent" and demonstrator == "exhaustive":
+        from learned_policy.exhaustive import exhaustive_transitions
+
+        return exhaustive_transitions(mask, reward)  # every completable state once; `episodes` is unused
     if order == "agent" and demonstrator == "consistent":
         starts, episodes_actions = _consistent_agent_episodes(episodes, rng, mask, reward)
     elif order == "agent":

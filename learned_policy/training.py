@@ -7,7 +7,10 @@ wall-clock budget counts demonstration making and pre-training.
 
 Model selection: every `validate_every_s` seconds the greedy policy plays `validate_episodes` episodes
 at level 3 (agent mode: at each of L1, L2 and L3, scored by the worst) on validation seeds (disjoint
-from the evaluation seeds of `soma eval`); the best is kept as `best.pt`, the last as `last.pt`.
+from the evaluation seeds of `soma eval`); the best is kept as `best.pt`, the last as `last.pt`. Agent mode with the cells/split/flat heads also
+checks the greedy move on every completable executable state (exhaustive.greedy_coverage, ~1 s) and
+scores the checkpoint by the worst of that and the levels: coverage 1.0 proves 100 % at every level, and
+`TrainSettings.stop_when_exact` ends the run there.
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ class TrainSettings:
     reward: RewardConfig = field(default_factory=RewardConfig)
     validate_every_s: float = 120.0
     validate_episodes: int = 300
+    stop_when_exact: bool = False    # agent mode: stop once the greedy move keeps a completion in every state
     command: str = ""
 
 
@@ -70,6 +74,7 @@ class TrainResult:
     wall_s: float
     final_level: int
     best_validation: float
+    exact: bool                      # the run stopped because every completable state is covered
     best_path: Path
     last_path: Path
     metrics_path: Path
@@ -80,7 +85,8 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
     torch.set_num_threads(1)
     cfg, out = settings.config, Path(settings.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "validation.csv").write_text("episode,env_steps,updates,wall_s,level,validation_success,by_level\n")
+    (out / "validation.csv").write_text(
+        "episode,env_steps,updates,wall_s,level,validation_success,by_level,coverage,fatal_states\n")
     rng = np.random.default_rng(settings.seed)
     # The budget includes making the demonstrations.
     start = time.monotonic()
@@ -97,7 +103,7 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
                           reward=settings.reward)
     bits, pieces = action_tables().bits, action_tables().piece
     next_validation = start + settings.validate_every_s
-    best_validation, steps, update_credit = -1.0, 0, 0.0
+    best_validation, steps, update_credit, exact = -1.0, 0, 0.0, False
     rows: list[dict] = []
     window: list[bool] = []
     best_path, last_path, metrics_path = out / "best.pt", out / "last.pt", out / "metrics.csv"
@@ -111,10 +117,12 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
 
     def validate_and_save(episode: int) -> float:
         """Greedy validation, last.pt always, best.pt when it is the best so far; returns the score."""
-        nonlocal best_validation, next_validation
+        nonlocal best_validation, next_validation, exact
         now = time.monotonic()
         by_level = _validate(agent, settings)
-        rate = min(by_level.values())
+        coverage = _coverage(agent, settings)
+        rate = min([*by_level.values()] + ([coverage.rate] if coverage is not None else []))
+        exact = settings.stop_when_exact and coverage is not None and coverage.fatal == 0
         meta_now = {**meta, "episodes": episode, "env_steps": steps, "updates": agent.updates,
                     "wall_s": now - start, "validation_success": rate, "level": curriculum.level}
         save_checkpoint(last_path, agent.online, cfg, settings.mask, settings.order, meta_now)
@@ -123,14 +131,15 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
             save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order, meta_now)
         with (out / "validation.csv").open("a") as log:
             levels = " ".join(f"L{k}={v:.4f}" for k, v in by_level.items())
+            cover = "" if coverage is None else f"{coverage.rate:.5f},{coverage.fatal}"
             log.write(f"{episode},{steps},{agent.updates},{now - start:.1f},{curriculum.level},{rate:.4f},"
-                      f"{levels}\n")
+                      f"{levels},{cover}\n")
         next_validation = time.monotonic() + settings.validate_every_s
         return rate
 
     # DQfD's pre-training phase: learn from the demonstrations alone before the first environment step,
     # so exploration starts from the demonstrator's ranking instead of from noise.
-    while agent.updates < cfg.pretrain_updates and replay.n_demo and time.monotonic() < deadline:
+    while agent.updates < cfg.pretrain_updates and replay.n_demo and time.monotonic() < deadline and not exact:
         idx, batch, weights = replay.sample(cfg.batch_size, cfg.per_beta_start, demo_only=True)
         if cfg.symmetry_augment:
             batch = augment_batch(batch, rng)
@@ -141,10 +150,10 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
         if bar is not None and agent.updates % 200 == 0:
             bar.n = min(bar.total, int(time.monotonic() - start))
             bar.set_postfix(pretrain=f"{agent.updates}/{cfg.pretrain_updates}", loss=f"{_loss:.3f}", refresh=True)
-    if cfg.pretrain_updates > 0 and time.monotonic() >= deadline:
+    if cfg.pretrain_updates > 0 and time.monotonic() >= deadline and not exact:
         validate_and_save(0)  # the budget ended inside pre-training: score what it learned
     episode = 0
-    while episode < settings.max_episodes and time.monotonic() < deadline:
+    while episode < settings.max_episodes and time.monotonic() < deadline and not exact:
         frac = min(1.0, episode / max(1, cfg.epsilon_decay_episodes))
         epsilon = cfg.epsilon_start + frac * (cfg.epsilon_end - cfg.epsilon_start)
         beta = cfg.per_beta_start + frac * (cfg.per_beta_end - cfg.per_beta_start)
@@ -200,11 +209,11 @@ def train(settings: TrainSettings, progress: bool = True) -> TrainResult:
         save_checkpoint(best_path, agent.online, cfg, settings.mask, settings.order,
                         {**meta, "episodes": episode, "env_steps": steps, "wall_s": wall, "level": curriculum.level})
     _write_metrics(metrics_path, rows)
-    result = TrainResult(episode, steps, agent.updates, wall, curriculum.level, best_validation, best_path,
+    result = TrainResult(episode, steps, agent.updates, wall, curriculum.level, best_validation, exact, best_path,
                          last_path, metrics_path)
     (out / "summary.json").write_text(json.dumps(
         {"episodes": episode, "env_steps": steps, "updates": agent.updates, "wall_s": wall,
-         "final_level": curriculum.level, "best_validation": best_validation, "seed": settings.seed,
+         "final_level": curriculum.level, "best_validation": best_validation, "exact": exact, "seed": settings.seed,
          "order": settings.order, "config": cfg.to_dict(), "command": settings.command}, indent=2))
     return result
 
@@ -224,6 +233,20 @@ def _validate(agent: MaskedDQN, settings: TrainSettings) -> dict[int, float]:
         levels = (1, 2, 3)
     return {level: evaluate(decide, settings.order, level, settings.validate_episodes, VALIDATION_SEED,
                             settings.mask).success_rate for level in levels}
+
+
+def _coverage(agent: MaskedDQN, settings: TrainSettings):
+    """Greedy coverage of every completable state (agent mode, vectorisable heads, default-style mask)."""
+    from learned_policy.exhaustive import greedy_coverage
+    from learned_policy.networks import NumpyPolicy
+
+    m = settings.mask
+    if settings.order != "agent" or not agent.config.use_mask or m.graspable or m.completable:
+        return None
+    policy = numpy_policy(agent.online)
+    if not isinstance(policy, NumpyPolicy):
+        return None
+    return greedy_coverage(policy.q_values, mask=m)
 
 
 def _write_metrics(path: Path, rows: list[dict]) -> None:

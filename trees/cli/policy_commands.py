@@ -32,9 +32,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="hidden layer widths, comma-separated (e.g. 256,128; default: the preset's)")
     train.add_argument("--dueling", choices=("on", "off"), help="dueling value stream (default: the preset's)")
     train.add_argument("--demos", type=int, default=None, help="exact-planner demonstration episodes (DQfD)")
-    train.add_argument("--demonstrator", choices=("random", "consistent"), default=None,
-                       help="agent mode: random solutions in random orders, or the exact planner's one move per "
-                            "state (consistent) from random partial builds (default: random)")
+    train.add_argument("--demonstrator", choices=("random", "consistent", "exhaustive"), default=None,
+                       help="agent mode: random solutions in random orders, the exact planner's one move per "
+                            "state (consistent) from random partial builds, or that move in every completable "
+                            "state once (exhaustive, 24,061 transitions; --demos only needs to be > 0) "
+                            "(default: random)")
+    train.add_argument("--symmetry", choices=("on", "off"), default=None,
+                       help="gravity-symmetry augmentation of replay batches (default: the preset's; off for the "
+                            "exhaustive demonstrator, whose tie-breaks are not symmetric)")
+    train.add_argument("--margin-priority", action="store_true",
+                       help="prioritized replay also by each demonstration's large-margin violation, so the "
+                            "states whose demonstrated move does not win yet come back more often")
+    train.add_argument("--stop-when-exact", action="store_true",
+                       help="agent mode: stop at the first validation where the greedy move keeps a completion in "
+                            "every completable state (proves 100%% at every level)")
     train.add_argument("--demo-loss-weight", type=float, default=None,
                        help="weight of the DQfD large-margin loss on demonstrations (0: demonstrations are "
                             "replayed transitions only; default: the preset's)")
@@ -148,6 +159,10 @@ def _train(args: argparse.Namespace) -> int:
         changes[field] = value
     if args.demonstrator is not None:
         changes["demonstrator"] = args.demonstrator
+    if args.margin_priority:
+        changes["margin_priority"] = True
+    if args.symmetry is not None:
+        changes["symmetry_augment"] = args.symmetry == "on"
     if args.no_curriculum:
         changes["curriculum"] = False
     if args.no_mask:
@@ -161,12 +176,14 @@ def _train(args: argparse.Namespace) -> int:
     command = "soma " + " ".join(sys.argv[1:]) if sys.argv and sys.argv[0].endswith("soma") else ""
     settings = TrainSettings(order=args.order, seed=args.seed, minutes=args.minutes, max_episodes=args.episodes,
                              out_dir=out, config=cfg, validate_every_s=args.validate_every,
-                             validate_episodes=args.validate_episodes, command=command)
+                             validate_episodes=args.validate_episodes, stop_when_exact=args.stop_when_exact,
+                             command=command)
     result = train(settings)
     plot_training(result.metrics_path, out)
     print(f"episodes {result.episodes}, env steps {result.env_steps}, updates {result.updates}, "
           f"wall {result.wall_s / 60:.1f} min, final level {result.final_level}, "
-          f"best validation {100 * result.best_validation:.1f}%")
+          f"best validation {100 * result.best_validation:.1f}%"
+          + (" (stopped: greedy move completable in every state)" if result.exact else ""))
     print(f"checkpoints: {result.best_path} {result.last_path}; metrics: {result.metrics_path}")
     if args.ship:
         import shutil
