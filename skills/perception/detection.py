@@ -10,6 +10,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from skills.perception.cloud import view_points
+from skills.perception.free_fit import free_hypotheses, surface_normals
 from skills.perception.identification import (
     Hypothesis,
     TableRaster,
@@ -67,6 +68,8 @@ class DetectionSettings:
     min_segment_points: int = 60
     max_fit_points: int = 300
     hypotheses_to_fit: int = 6
+    # Grid hypotheses whose coverage at their grid pose is more than this below the best are not registered.
+    prescreen_margin: float = 0.15
     min_inlier_fraction: float = 0.8
     min_coverage: float = 0.75
     # A fit in any orientation (a piece on an edge or leaning) has more freedom to explain a fragment of
@@ -128,8 +131,16 @@ def _fit_segment(
     points = segment.points
     if len(points) > settings.max_fit_points:
         points = points[rng.choice(len(points), settings.max_fit_points, replace=False)]
+    hypotheses = hypotheses[: settings.hypotheses_to_fit]
+    if len(hypotheses) > 1:
+        # Early rejection: render-and-compare at the grid pose costs a fraction of a registration, and the
+        # coverage a hypothesis has there moves by less than 0.07 through registration (seeds 1-8), so one
+        # far below the best cannot overtake it.
+        initial = [_coverage(models[h.letter], h.pose, views) for h in hypotheses]
+        bar = max(initial) - settings.prescreen_margin
+        hypotheses = [h for h, c in zip(hypotheses, initial, strict=True) if c >= bar]
     candidates = []
-    for hypothesis in hypotheses[: settings.hypotheses_to_fit]:
+    for hypothesis in hypotheses:
         model = models[hypothesis.letter]
         fit = register_to_model(points, model, hypothesis.pose, settings.registration)
         coverage = _coverage(model, fit.pose, views)
@@ -229,8 +240,6 @@ def _explain_tilted(
     # Fit the letters still free to each segment in any orientation (free_fit), with the stricter bar of
     # DetectionSettings.min_free_*; each letter to at most one segment. Returns the detections and the
     # segments still unexplained.
-    from skills.perception.free_fit import free_hypotheses
-
     entries = []
     for segment in segments:
         candidates = []
@@ -276,12 +285,22 @@ def _explain_segments(
         if candidates and _acceptable(candidates[0], settings):
             per_segment.append((segment, candidates))
             continue
-        split = _split_touching(segment, plane, table, views, models, settings, rng)
+        split = _split_touching(segment, plane, table, views, models, settings, rng) if _shows_level_faces(
+            segment, plane) else []
         if split:
             per_segment.extend(split)
         else:
             unexplained.append(segment)
     return per_segment + [(segment, []) for segment in unexplained]
+
+
+def _shows_level_faces(segment: Segment, plane: Plane, min_fraction: float = 0.1) -> bool:
+    # Pieces resting on a cube face show faces parallel to the support (31-77 % of a segment's points on
+    # seeds 1-8); a piece on an edge or leaning shows none (0-3 %). Both splits of touching pieces read column
+    # grids, which only the former have: for the latter they cost 0.4 s CPU and cannot succeed.
+    sample = segment.points[:: max(1, len(segment.points) // 300)]
+    level = np.abs(surface_normals(sample) @ plane.normal) > np.cos(np.radians(12.0))
+    return float(np.mean(level)) >= min_fraction
 
 
 def _merge_fragments(
