@@ -3,17 +3,22 @@
 Per scene: a fresh seeded episode; hand-eye calibration from 12 robot poses above the scene's chessboard
 (Tsai-Lenz refined on the corner reprojection error, the board found in the simulator's rendered frames); wrist views of the
 staging area (5-frame bursts, filtered; every `--tipped-every`-th scene has one piece tipped 30 deg onto
-an edge, as pieces knocked over in the missions lie), each view's believed pose perturbed by an arm pose error
+an edge, as pieces knocked over in the missions lie; every `--touching-every`-th scene, offset by 2, has one
+piece slid against its nearest neighbour until they touch), each view's believed pose perturbed by an arm pose error
 (1.5 mm, 0.2 deg per axis, standard deviation) that multi-view registration must remove; then detection:
 identification and 6-D pose of the seven pieces. Every `--assembly-every`-th scene also builds a random
 partial assembly (pieces set straight into the figure) and verifies it: occupancy of the 27 cells and the
 pose error of the last piece placed. Ground truth is read by this script only, to score.
 
+Identification and pose are also reported for the tipped pieces, the touching ones, and the partly hidden
+ones (no view saw at least 10 % of their camera-facing surface: other pieces in front of it), and the load
+average is printed with the wall and CPU time per view, so a figure from the shared machine can be read.
 Prints medians (the machine is shared and noisy) and ends with
 `identification <a>%; pose median <p> mm <q> deg; <t> ms per view`, where ms per view is the detection cost
 (filtering the burst, table removal, segmentation, identification and registration of every piece) divided
 by the number of views; multi-view map registration is timed on its own line.
-Usage: python benchmarks/perception.py [--scenes 200] [--views 4] [--assembly-every 4] [--seed 0]
+Usage: python benchmarks/perception.py [--scenes 200] [--views 4] [--assembly-every 4] [--tipped-every 4]
+       [--touching-every 4] [--seed 0]
 
 `--missions N` instead runs the cube mission on the camera for N seeds (trees/missions/assemble_cube.yaml with
 `perception: camera` and the hand-eye calibration driven on the scene's chessboard first) and scores every
@@ -35,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "percepti
 
 import numpy as np  # noqa: E402
 from scene_render import placed_cells, placed_pose, random_partial_assembly  # noqa: E402
-from sim_harness import STAGING_CENTRE, SimCell, orbit_poses  # noqa: E402
+from sim_harness import STAGING_CENTRE, SimCell, orbit_poses, push_together  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from skills.perception.calibration import hand_eye_error  # noqa: E402
@@ -50,6 +55,7 @@ from skills.perception.views import DepthView  # noqa: E402
 from world_model.cell_layout import DEFAULT_LAYOUT  # noqa: E402
 
 ARM_POSE_ERROR = (0.0015, np.radians(0.2))
+PARTLY_HIDDEN = 0.10  # a piece counts as partly hidden when no view saw this fraction of its facing surface
 IDENTIFIED_WITHIN = 0.010  # a detection counts as the right piece if its centroid is this close (m)
 ASSEMBLY_AZIMUTHS = (150.0, 210.0, 270.0, 330.0)
 ALL_CELLS = [(i, j, k) for i in range(3) for j in range(3) for k in range(3)]
@@ -97,6 +103,36 @@ def tip_one_piece(cell: SimCell, rng, tilt_deg: float = 30.0) -> str:
     pose[2, 3] = cell.table_z() - lowest + 0.0005
     cell.set_piece_pose(letter, pose)
     return letter
+
+
+def hidden_fraction(letter: str, pose: np.ndarray, views, cube_size: float) -> float:
+    """Scoring only: of the piece's model points that some view faces and images, the fraction with something
+    else nearer in front of them in every such view (how much of the piece no view saw)."""
+    model = piece_model(letter, cube_size)
+    surface = apply(pose, model.surface[::2])
+    normals = model.normals[::2] @ pose[:3, :3].T
+    imaged = np.zeros(len(surface), dtype=bool)
+    seen = np.zeros(len(surface), dtype=bool)
+    for view in views:
+        local = apply(np.linalg.inv(view.camera_to_base), surface)
+        k = view.intrinsics
+        z = local[:, 2]
+        facing = np.einsum("ij,ij->i", normals, view.camera_to_base[:3, 3] - surface) > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.round(k.fx * local[:, 0] / z + k.cx).astype(int)
+            v = np.round(k.fy * local[:, 1] / z + k.cy).astype(int)
+        inside = facing & (z > 0) & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+        observed = np.zeros(len(surface))
+        observed[inside] = view.depth[v[inside], u[inside]]
+        in_front = inside & (observed > 0) & (observed < z - 0.004)
+        # What is in front may be the piece itself (the inner corner of a V): that is not hidden by others.
+        front = apply(view.camera_to_base, local[in_front] * (observed[in_front] / z[in_front])[:, None])
+        own = model.tree.query(apply(np.linalg.inv(pose), front))[0] < 0.004
+        by_others = np.zeros(len(surface), dtype=bool)
+        by_others[np.flatnonzero(in_front)[~own]] = True
+        imaged |= inside
+        seen |= inside & ~by_others
+    return 1.0 - float(seen.sum()) / max(1, int(imaged.sum()))
 
 
 def registration_rms(views, truths) -> float:
@@ -221,6 +257,9 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0, help="first scene seed")
     parser.add_argument("--tipped-every", type=int, default=4,
                         help="every N-th scene, one piece is tipped 30 deg onto an edge (default 4)")
+    parser.add_argument("--touching-every", type=int, default=4,
+                        help="every N-th scene (offset 2 from the tipped ones), one piece is slid against its "
+                             "nearest neighbour until they touch (default 4)")
     parser.add_argument("--missions", type=int, default=0,
                         help="instead: run the cube mission on the camera for this many seeds from --seed")
     args = parser.parse_args()
@@ -229,11 +268,17 @@ def main() -> int:
         return 2
     if args.missions:
         return mission_views(list(range(args.seed, args.seed + args.missions)))
-    if args.scenes < 1 or args.views < 1 or args.assembly_every < 1 or args.tipped_every < 1:
-        print("error: --scenes, --views, --assembly-every and --tipped-every must be >= 1", file=sys.stderr)
+    if min(args.scenes, args.views, args.assembly_every, args.tipped_every, args.touching_every) < 1:
+        print("error: --scenes, --views, --assembly-every, --tipped-every and --touching-every must be >= 1",
+              file=sys.stderr)
         return 2
 
-    pieces_total = identified = tipped_total = tipped_found = 0
+    load_start = os.getloadavg()
+    pieces_total = identified = 0
+    # Per kind of piece: [found, total, position errors, rotation errors].
+    kinds: dict[str, list] = {k: [0, 0, [], []] for k in ("tipped onto an edge", "touching another piece",
+                                                          f"partly hidden (>= {PARTLY_HIDDEN:.0%} unseen)")}
+    touching_scenes = 0
     missed: list[tuple[int, str, str]] = []
     position, rotation = [], []
     hand_eye_t, hand_eye_r = [], []
@@ -252,6 +297,10 @@ def main() -> int:
             hand_eye_r.append(r_err)
             mounting = calibration.camera_to_flange
             tipped = tip_one_piece(cell, rng) if (seed - args.seed) % args.tipped_every == 0 else None
+            touching: tuple[str, ...] = ()
+            if (seed - args.seed) % args.touching_every == 2 % args.touching_every:
+                touching = push_together(cell, rng, tipped) or ()
+                touching_scenes += bool(touching)
             centre = np.array([*STAGING_CENTRE[:2], cell.table_z()])
             views, truths, filtering = capture(cell, orbit_poses(centre, args.views), mounting)
             believed = perturb(views, rng)
@@ -266,20 +315,25 @@ def main() -> int:
             detect_cpu_ms.append((time.process_time() - cpu + filtering) * 1000 / len(views))
             truth = cell.piece_poses()
             found = {d.letter: d for d in result.detections}
+            sizes = cell.sim.ground_truth().domain.pieces
             for letter, pose in truth.items():
                 pieces_total += 1
                 d = found.get(letter)
-                if letter == tipped:
-                    tipped_total += 1
+                flags = (letter == tipped, letter in touching,
+                         hidden_fraction(letter, pose, views, sizes[letter].cube_size) >= PARTLY_HIDDEN)
+                labels = [name for name, flag in zip(kinds, flags, strict=True) if flag]
+                for name in labels:
+                    kinds[name][1] += 1
                 if d is None or np.linalg.norm(d.pose[:3, 3] - pose[:3, 3]) > IDENTIFIED_WITHIN:
-                    missed.append((seed, letter, ("tipped, " if letter == tipped else "")
-                                   + ("not found" if d is None else "elsewhere")))
+                    missed.append((seed, letter, ", ".join(labels + ["not found" if d is None else "elsewhere"])))
                     continue
                 identified += 1
-                if letter == tipped:
-                    tipped_found += 1
                 position.append(float(np.linalg.norm(d.pose[:3, 3] - pose[:3, 3])))
                 rotation.append(symmetric_rotation_error(piece_model(letter), pose[:3, :3], d.pose[:3, :3]))
+                for name in labels:
+                    kinds[name][0] += 1
+                    kinds[name][2].append(position[-1])
+                    kinds[name][3].append(rotation[-1])
             if (seed - args.seed) % args.assembly_every == 0:
                 verify_assembly(cell, mounting, rng, assembly)
         finally:
@@ -294,9 +348,13 @@ def main() -> int:
           f"   ({identified}/{pieces_total})")
     if missed:
         print(f"{'  not identified (scene seed, piece)':44s} " + ", ".join(f"{s} {k} ({why})" for s, k, why in missed))
-    if tipped_total:
-        print(f"{'  of them tipped onto an edge':44s} {100.0 * tipped_found / tipped_total:8.2f}%"
-              f"{'':22s}({tipped_found}/{tipped_total})")
+    for name, (right, total, kind_p, kind_r) in kinds.items():
+        if total:
+            errors = (f"   pose median {np.median(kind_p) * mm:.2f} mm {np.median(kind_r) * deg:.2f} deg"
+                      if kind_p else "")
+            print(f"{'  of them ' + name:44s} {100.0 * right / total:8.2f}%{'':22s}({right}/{total}){errors}")
+    if touching_scenes:
+        print(f"{'  scenes with two pieces in contact':44s} {touching_scenes:9d}")
     print(f"{'position error (mm)':44s} {np.median(pos):9.3f} {np.percentile(pos, 95):9.3f} {'<= 1 mm':>12s}")
     print(f"{'orientation error mod symmetry (deg)':44s} {np.median(rot):9.3f} {np.percentile(rot, 95):9.3f}"
           f" {'<= 2 deg':>12s}")
@@ -308,10 +366,14 @@ def main() -> int:
           f"{np.percentile(rms_before, 95) * mm:9.3f} {'':>12s}")
     print(f"{'map RMS after registration (mm)':44s} {np.median(rms_after) * mm:9.3f} "
           f"{np.percentile(rms_after, 95) * mm:9.3f} {'<= 1 mm':>12s}")
-    print(f"{'detection ms per view':44s} {np.median(detect_ms):9.1f} {np.percentile(detect_ms, 95):9.1f}"
+    print(f"{'detection ms per view, wall clock':44s} {np.median(detect_ms):9.1f} {np.percentile(detect_ms, 95):9.1f}"
           f" {'<= 50 ms':>12s}")
     print(f"{'  the same in CPU time of this process (ms)':44s} {np.median(detect_cpu_ms):9.1f} "
-          f"{np.percentile(detect_cpu_ms, 95):9.1f}")
+          f"{np.percentile(detect_cpu_ms, 95):9.1f} {'(aim <= 30)':>12s}")
+    load_end = os.getloadavg()
+    print(f"{'  load average (1, 5, 15 min) at start / end':44s} "
+          f"{' '.join(f'{x:.1f}' for x in load_start)} / {' '.join(f'{x:.1f}' for x in load_end)}"
+          f"  ({os.cpu_count()} CPUs: wall time on a shared machine grows with the load, CPU time much less)")
     print(f"{'map registration ms per view':44s} {np.median(register_ms):9.1f} "
           f"{np.percentile(register_ms, 95):9.1f} {'':>12s}")
     if assembly["cells"]:

@@ -22,7 +22,12 @@ from skills.perception.identification import (
 from skills.perception.piece_models import PieceModel, all_piece_models
 from skills.perception.registration import ModelFit, RegistrationSettings, register_to_model
 from skills.perception.rigid import apply, invert
-from skills.perception.segmentation import Segment, segment_objects, split_by_color
+from skills.perception.segmentation import (
+    Segment,
+    segment_objects,
+    split_by_color,
+    split_level_faces_by_color,
+)
 from skills.perception.table_plane import Plane, fit_table_plane, split_table
 from skills.perception.verification import surface_agreement
 from skills.perception.views import DepthView
@@ -294,13 +299,17 @@ def _explain_segments(
     return per_segment + [(segment, []) for segment in unexplained]
 
 
+def _level_mask(segment: Segment, plane: Plane, stride: int = 1) -> np.ndarray:
+    # Points (every `stride`-th) on faces parallel to the support plane, by their local surface normals.
+    normals = surface_normals(segment.points[::stride])
+    return np.abs(normals @ plane.normal) > np.cos(np.radians(12.0))
+
+
 def _shows_level_faces(segment: Segment, plane: Plane, min_fraction: float = 0.1) -> bool:
     # Pieces resting on a cube face show faces parallel to the support (31-77 % of a segment's points on
-    # seeds 1-8); a piece on an edge or leaning shows none (0-3 %). Both splits of touching pieces read column
+    # seeds 1-8); a piece on an edge or leaning shows none (0-3 %). The splits of touching pieces read column
     # grids, which only the former have: for the latter they cost 0.4 s CPU and cannot succeed.
-    sample = segment.points[:: max(1, len(segment.points) // 300)]
-    level = np.abs(surface_normals(sample) @ plane.normal) > np.cos(np.radians(12.0))
-    return float(np.mean(level)) >= min_fraction
+    return float(np.mean(_level_mask(segment, plane, max(1, len(segment.points) // 300)))) >= min_fraction
 
 
 def _merge_fragments(
@@ -341,9 +350,46 @@ def _split_touching(
     segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[tuple[Segment, list[_Candidate]]]:
-    return _split_by_color(segment, plane, table, views, models, settings, rng) or _split_by_shape(
-        segment, plane, table, views, models, settings, rng
-    )
+    return (_split_by_color(segment, plane, table, views, models, settings, rng)
+            or _split_by_shape(segment, plane, table, views, models, settings, rng)
+            or _split_by_subtraction(segment, plane, table, views, models, settings, rng))
+
+
+def _split_by_subtraction(
+    segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
+    settings: DetectionSettings, rng: np.random.Generator, pieces_left: int = 2,
+) -> list[tuple[Segment, list[_Candidate]]]:
+    # Pieces touching at an angle share no lattice, and a colour split rarely gives them clean parts (side
+    # faces by the contact join the wrong piece, which then matches no column grid). But one part is often
+    # explained: that piece takes the points its fitted surface explains, and the rest of the segment is
+    # fitted again as one piece or, up to three pieces in all, split again.
+    level = _level_mask(segment, plane)
+    margin = settings.registration.inlier_distance + 0.001
+    for parts in (2, 3):
+        for part in split_level_faces_by_color(segment, level, parts):
+            if len(part.points) < settings.min_segment_points or len(part.points) == len(segment.points):
+                continue
+            candidates = _fit_segment(part, plane, table, views, models, settings, rng)
+            if not candidates or not _acceptable(candidates[0], settings):
+                continue
+            best = candidates[0]
+            distance, _ = models[best.hypothesis.letter].tree.query(apply(invert(best.fit.pose), segment.points))
+            mine = distance < margin
+            own, rest = (Segment(segment.points[m], None if segment.colors is None else segment.colors[m])
+                         for m in (mine, ~mine))
+            if len(rest.points) < settings.min_segment_points:
+                continue
+            own_candidates = _fit_segment(own, plane, table, views, models, settings, rng)
+            if not own_candidates or not _acceptable(own_candidates[0], settings):
+                continue
+            rest_candidates = _fit_segment(rest, plane, table, views, models, settings, rng)
+            if rest_candidates and _acceptable(rest_candidates[0], settings):
+                return [(own, own_candidates), (rest, rest_candidates)]
+            if pieces_left > 2:
+                split = _split_by_subtraction(rest, plane, table, views, models, settings, rng, pieces_left - 1)
+                if split:
+                    return [(own, own_candidates), *split]
+    return []
 
 
 def _split_by_color(

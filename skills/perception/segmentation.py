@@ -63,3 +63,22 @@ def split_by_color(segment: Segment, parts: int, min_chroma: float = 25.0) -> li
         for k in range(parts)
         if np.any(point_labels == k)
     ]
+
+
+def split_level_faces_by_color(segment: Segment, level: np.ndarray, parts: int) -> list[Segment]:
+    """Split a segment into `parts` by the full Lab colour of its faces parallel to the support (`level`, a
+    mask): those are lit alike on every piece, so lightness separates pieces of one hue that chroma alone
+    mixes up (a light and a dark green); every other point joins the nearest level-face point."""
+    if segment.colors is None or parts < 2 or int(level.sum()) < parts * 20:
+        return [segment]
+    lab = cv2.cvtColor(segment.colors.reshape(-1, 1, 3).astype(np.uint8), cv2.COLOR_RGB2LAB).reshape(-1, 3)
+    samples = np.ascontiguousarray(lab[level].astype(np.float32))
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.5)
+    _, labels, _ = cv2.kmeans(samples, parts, None, criteria, 3, cv2.KMEANS_PP_CENTERS)
+    _, nearest = cKDTree(segment.points[level]).query(segment.points)
+    point_labels = labels.ravel()[nearest]
+    return [
+        Segment(segment.points[point_labels == k], segment.colors[point_labels == k])
+        for k in range(parts)
+        if np.any(point_labels == k)
+    ]

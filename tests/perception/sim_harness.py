@@ -137,4 +137,46 @@ class SimCell:
         return self.sim.ground_truth().table_z
 
 
+def _piece_cubes(cell: SimCell, letter: str, pose: np.ndarray) -> list:
+    # The piece's cubes as python-fcl boxes at a model pose (perception's convention: origin at the centroid).
+    import fcl
+
+    size = cell.sim.ground_truth().domain.pieces[letter].cube_size
+    cells = np.asarray(piece_by_name(letter).cells, float) * size
+    centres = (cells - cells.mean(axis=0)) @ pose[:3, :3].T + pose[:3, 3]
+    return [fcl.CollisionObject(fcl.Box(size, size, size), fcl.Transform(pose[:3, :3], c)) for c in centres]
+
+
+def _gap(first: list, second: list) -> float:
+    import fcl
+
+    return min(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult()) for a in first for b in second)
+
+
+def push_together(cell: SimCell, rng, skip: str | None, gap: float = 0.0005) -> tuple[str, str] | None:
+    """Touching pieces, as the issue expects them: a random piece (not `skip`) is slid in the table plane
+    towards its nearest neighbour until some piece is within `gap` of it (python-fcl distance between the
+    cubes, so the pieces never interpenetrate). Returns the two letters in contact, or None if it slid past."""
+    poses = cell.piece_poses()
+    letters = [k for k in sorted(poses) if k != skip]
+    mover = letters[int(rng.integers(len(letters)))]
+    others = [k for k in poses if k != mover]
+    target = min(others, key=lambda k: np.linalg.norm(poses[k][:2, 3] - poses[mover][:2, 3]))
+    direction = np.array([*(poses[target][:2, 3] - poses[mover][:2, 3]), 0.0])
+    direction /= np.linalg.norm(direction)
+    fixed = {k: _piece_cubes(cell, k, poses[k]) for k in others}
+    pose = poses[mover].copy()
+    for _ in range(40):
+        gaps = {k: _gap(_piece_cubes(cell, mover, pose), cubes) for k, cubes in fixed.items()}
+        nearest = min(gaps, key=gaps.get)
+        if gaps[nearest] <= 2 * gap:
+            cell.set_piece_pose(mover, pose)
+            return mover, nearest
+        # Moving by less than the clearance can never make two pieces overlap.
+        pose[:3, 3] += direction * max(gaps[nearest] - gap, 0.0002)
+        if np.linalg.norm(pose[:2, 3] - poses[mover][:2, 3]) > 0.15:
+            break
+    return None
+
+
 STAGING_CENTRE = (*DEFAULT_LAYOUT.staging.center, 0.0)
