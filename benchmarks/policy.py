@@ -6,6 +6,7 @@ With --side-by-side the two agents train at the same time (our DQN in a second p
 so the whole run takes --minutes of wall time instead of twice that; both get the same wall time.
 Prints a table; the last line is
 `dqn <x>% vs maskable-ppo <y>% (ratio <r>) at <m> min, order=<order>, level 3`.
+`--latency-of CHECKPOINT` only measures that checkpoint's batch-1 decision latency (no training).
 """
 
 from __future__ import annotations
@@ -97,6 +98,21 @@ def _latency_us(decide, repeats: int = 2000) -> float:
     return 1e6 * statistics.median(times)
 
 
+def _print_latency(checkpoint: Path, order: str) -> None:
+    """Median batch-1 decision latency of a checkpoint, and of the mask alone."""
+    from learned_policy.masks import legal_mask
+    from learned_policy.policy import PlacementPolicy
+
+    policy = PlacementPolicy.load(checkpoint, order)
+
+    def first_piece(rem: int) -> int:
+        return -1 if order == "agent" else (rem & -rem).bit_length() - 1
+
+    ours_us = _latency_us(lambda o, r: policy.decide(o, r, first_piece(r)))
+    mask_us = _latency_us(lambda o, r: legal_mask(o, r, first_piece(r)))
+    print(f"{checkpoint}: decision latency (median, batch 1) forward+mask {ours_us:.1f} us (mask alone {mask_us:.1f} us)")
+
+
 def main() -> None:
     """Run the benchmark and print the table."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -108,8 +124,13 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("runs/bench_policy"))
     parser.add_argument("--side-by-side", action="store_true",
                         help="train both agents at the same time (DQN in a second process)")
+    parser.add_argument("--latency-of", type=Path, default=None, metavar="CHECKPOINT",
+                        help="only measure a checkpoint's decision latency (forward + mask, batch 1) and exit")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    if args.latency_of is not None:
+        _print_latency(args.latency_of, args.order)
+        return
 
     from learned_policy.evaluation import evaluate, random_legal_decider, wilson_interval
     from learned_policy.expectimax import random_order_limit

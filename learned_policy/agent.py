@@ -50,7 +50,6 @@ class DQNConfig:
     demo_margin_rows: int = 0            # > 0: the margin loss uses at most this many demo rows per batch
     demonstrator: str = "random"         # agent mode: "random", "consistent" or "exhaustive" (demonstrations.py)
     pretrain_updates: int = 0            # DQfD pre-training: updates on demonstration batches before acting
-    margin_priority: bool = False        # demo priorities also grow with the large-margin violation (hard states)
     curriculum: bool = True
     promote_threshold: float = 0.9
     promote_window: int = 200
@@ -136,7 +135,10 @@ class MaskedDQN:
         actions = torch.from_numpy(action_tables().compact_of[batch["action"]])
         rewards = torch.from_numpy(batch["reward"].astype(np.float32)) * cfg.reward_scale
         done = torch.from_numpy(batch["done"].astype(np.float32))
-        q = self.online.q_taken(obs, actions)
+        # A QNetwork's one forward serves the TD and the margin terms; the afterstate network scores pairs
+        # on demand (all 688 per state would cost far more than the taken ones).
+        q_all = self.online(obs) if isinstance(self.online, QNetwork) else None
+        q = q_all.gather(1, actions[:, None])[:, 0] if q_all is not None else self.online.q_taken(obs, actions)
         with torch.no_grad():
             best = self.online.q_masked(next_obs, next_mask, NEG_INF).argmax(dim=1)
             next_q = self.target.q_taken(next_obs, best)
@@ -150,18 +152,15 @@ class MaskedDQN:
             demo_rows = demo_rows[: cfg.demo_margin_rows]  # the batch is already a random sample
         demo = torch.zeros(len(batch["demo"]), dtype=torch.bool)
         demo[torch.from_numpy(demo_rows)] = True
-        priority = td.detach().abs()
         if demo.any() and cfg.demo_loss_weight > 0:
             legal = torch.from_numpy(legal_masks_compact(batch["occ"][demo.numpy()], batch["rem"][demo.numpy()],
                                                          batch["cur"][demo.numpy()], self.mask))
-            q_demo = self.online.q_masked(obs[demo], legal, NEG_INF)
+            q_demo = (q_all[demo].masked_fill(~legal, NEG_INF) if q_all is not None
+                      else self.online.q_masked(obs[demo], legal, NEG_INF))
             margin = torch.full_like(q_demo, cfg.demo_margin).scatter(1, actions[demo][:, None], 0.0)
             best_other = (q_demo + margin).max(dim=1).values
             large_margin = best_other - q[demo]
             loss = loss + cfg.demo_loss_weight * large_margin.mean()
-            if cfg.margin_priority:
-                # Replay the demonstrations whose move does not win yet more often, not only those with big TD error.
-                priority[demo] += large_margin.detach()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         nn.utils.clip_grad_norm_(self.online.parameters(), cfg.grad_clip)
@@ -169,7 +168,7 @@ class MaskedDQN:
         self.updates += 1
         if cfg.target_update_episodes <= 0 and self.updates % cfg.target_update_steps == 0:
             self.sync_target()
-        return float(loss.item()), priority.numpy()
+        return float(loss.item()), td.detach().abs().numpy()
 
     def sync_target(self) -> None:
         """Copy the online weights into the target network."""

@@ -78,6 +78,9 @@ def test_eval_cli_last_line_and_bad_policy(tmp_path, capsys):
     assert main(["eval", "--policy", str(tmp_path / "a.pt"), "--level", "1", "--episodes", "20"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last.startswith("level 1 greedy success: ") and "(Wilson 95% CI " in last
+    assert main(["eval", "--policy", str(tmp_path / "a.pt"), "--order", "agent", "--level", "1", "--episodes", "5"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-2].startswith("exact coverage: the greedy move keeps a completion in ") and "of 24061" in lines[-2]
     assert main(["eval", "--policy", str(tmp_path / "missing.pt"), "--episodes", "5"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no such checkpoint" in err[0]

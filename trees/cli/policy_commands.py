@@ -40,9 +40,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--symmetry", choices=("on", "off"), default=None,
                        help="gravity-symmetry augmentation of replay batches (default: the preset's; off for the "
                             "exhaustive demonstrator, whose tie-breaks are not symmetric)")
-    train.add_argument("--margin-priority", action="store_true",
-                       help="prioritized replay also by each demonstration's large-margin violation, so the "
-                            "states whose demonstrated move does not win yet come back more often")
     train.add_argument("--stop-when-exact", action="store_true",
                        help="agent mode: stop at the first validation where the greedy move keeps a completion in "
                             "every completable state (proves 100%% at every level)")
@@ -159,8 +156,6 @@ def _train(args: argparse.Namespace) -> int:
         changes[field] = value
     if args.demonstrator is not None:
         changes["demonstrator"] = args.demonstrator
-    if args.margin_priority:
-        changes["margin_priority"] = True
     if args.symmetry is not None:
         changes["symmetry_augment"] = args.symmetry == "on"
     if args.no_curriculum:
@@ -204,6 +199,7 @@ def _eval(args: argparse.Namespace) -> int:
 
     if args.episodes <= 0:
         return _fail(f"--episodes must be > 0, got {args.episodes}")
+    policy = None
     if args.policy is not None and str(args.policy) == "random":
         decide, label = random_legal_decider(args.seed), "random legal policy"
     else:
@@ -225,8 +221,24 @@ def _eval(args: argparse.Namespace) -> int:
     left = ", ".join(f"{k} pieces left: {v}" for k, v in result.dead_end_pieces_left.items()) or "none"
     print(f"dead ends: {result.dead_ends} ({left}); invalid actions: {result.invalid}; "
           f"mean reward {result.mean_reward:.1f}")
+    if args.order == "agent" and policy is not None:
+        _print_coverage(policy)
     print(result.summary_line())
     return 0
+
+
+def _print_coverage(policy) -> None:
+    """Agent mode: the greedy move checked in every completable executable state (exact, ~1 s)."""
+    from learned_policy.exhaustive import greedy_coverage
+    from learned_policy.networks import NumpyPolicy
+
+    if not isinstance(policy.network, NumpyPolicy) or policy.mask.graspable or policy.mask.completable:
+        return
+    report = greedy_coverage(policy.network.q_values, mask=policy.mask)
+    by_left = ", ".join(f"{k} left: {v}" for k, v in report.fatal_by_pieces_left.items() if v) or "none"
+    print(f"exact coverage: the greedy move keeps a completion in {report.states - report.fatal} of "
+          f"{report.states} completable states ({100 * report.rate:.2f}%; fatal: {by_left})"
+          + (" -> 100% at every agent-mode level" if report.fatal == 0 else ""))
 
 
 def _episode_description(order: str, level: int) -> str:
