@@ -125,9 +125,7 @@ def choose_remedy(
             remedy = Remedy.WAIT_FOR_OPERATOR
     if remedy is Remedy.TAKE_OUT:
         # Placed again and still found off its cells: the measurement, not the placement, may be what is off.
-        before = sum(1 for f in history if f.piece == failure.piece and f.category is FailureCategory.PLACEMENT
-                     and f.kind == "misaligned")
-        if before + 1 > budget.take_outs:
+        if misalignments_before(failure, history) + 1 > budget.take_outs:
             remedy = Remedy.WAIT_FOR_OPERATOR
     if remedy is Remedy.OTHER_PLACEMENT and not placements_left:
         remedy = Remedy.WAIT_FOR_OPERATOR
@@ -136,6 +134,21 @@ def choose_remedy(
     if remedy is Remedy.WAIT_FOR_OPERATOR and not budget.operator_available:
         return Remedy.GIVE_UP
     return remedy
+
+
+def misalignments_before(failure: Failure, history: Sequence[Failure]) -> int:
+    """How often the piece of `failure` was found off its cells earlier in the run (`history` excludes it)."""
+    return sum(1 for f in history if f.piece == failure.piece and f.category is FailureCategory.PLACEMENT
+               and f.kind == "misaligned")
+
+
+def rejects_on_take_out(failure: Failure, history: Sequence[Failure]) -> bool:
+    """Whether taking this misplaced piece out should also forbid the placement it is in: it was found off its
+    cells before, taken out and placed the same way again (seeds 7009, 7035: Z came to rest on the same spot,
+    25-30 mm off, every time), so repeating that placement repeats the error; the chooser's relaxations still
+    allow it again when nothing else is left."""
+    return (failure.category is FailureCategory.PLACEMENT and failure.kind == "misaligned"
+            and misalignments_before(failure, history) >= 1)
 
 
 # Failures whose motion may have moved a placed piece: a piece that left the gripper (it may have fallen onto

@@ -24,11 +24,11 @@ from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_g
 from skills.nodes.take_out import (
     absent_from_cells,
     set_down_centres,
-    take_out_order,
+    take_out_all_order,
     take_out_plan,
     take_out_steps,
 )
-from skills.recovery import RecoveryBudget, Remedy, choose_remedy, disturbs_assembly
+from skills.recovery import RecoveryBudget, Remedy, choose_remedy, disturbs_assembly, rejects_on_take_out
 from trees.engine import Condition, Param, Port, StatefulAction, Status, register_node
 from world_model.failures import Failure, FailureCategory
 from world_model.robot.tooling import RG2
@@ -136,7 +136,13 @@ class Recover(StatefulAction):
                        and absent_from_cells(f.message)}
         if self.remedy is Remedy.TAKE_OUT:
             letter = assembly.placed[-1].letter if backtrack else failure.piece
-            self.take_out_queue = list(take_out_order(cell.layout, assembly, letter, self.read("map").table_z))
+            placement = next((p for p in assembly.placed if p.letter == letter), None)
+            if not backtrack and placement is not None and rejects_on_take_out(failure, earlier):
+                plan.rejected.add((letter, placement.cells))
+            # The worst piece first, then every other piece the same Verify found off its cells.
+            off_too = [f.piece for f in failures.history if f.piece in self.off and f.time == failure.time]
+            letters = list(dict.fromkeys([letter, *off_too]))
+            self.take_out_queue = list(take_out_all_order(cell.layout, assembly, letters, self.read("map").table_z))
         if self.remedy is Remedy.WAIT_FOR_OPERATOR:
             self.read("operator").waiting_for = "retry"
         return self.on_running()

@@ -9,6 +9,7 @@ is held in the assembly), so it needs no new grasp model; the piece then goes th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,6 +76,21 @@ def take_out_order(layout: CellLayout, assembly: AssemblySection, letter: str,
         order.append(later.pop())
         trial.remove(order[-1])
     return (*order, letter)
+
+
+def take_out_all_order(layout: CellLayout, assembly: AssemblySection, letters: Sequence[str],
+                       table_z: float | None = None) -> tuple[str, ...]:
+    """The pieces to lift out, in order, to take every piece of `letters` out (in the order given, each with
+    `take_out_order` on what is left after the ones before): a Verify that finds several pieces off their cells
+    (seed 6000: T's insertion pushed P, L and Z out of place) gets all of them out, not only the worst, so no
+    piece known to be off stays booked as placed."""
+    trial = AssemblySection(assembly.figure_name, assembly.figure_cells, list(assembly.placed))
+    order: list[str] = []
+    for letter in letters:
+        for k in take_out_order(layout, trial, letter, table_z):
+            order.append(k)
+            trial.remove(k)
+    return tuple(order)
 
 
 def set_down_centres(plan: TakeOutPlan, spot_xy: tuple[float, float], table_z: float) -> np.ndarray:

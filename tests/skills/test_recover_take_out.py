@@ -11,7 +11,13 @@ from hypothesis import strategies as st
 from skills.nodes.cell import MotionSettings
 from skills.nodes.geometry import RestingGrid, assembly_point
 from skills.nodes.sequence import figure_solutions, plan_sequence
-from skills.nodes.take_out import set_down_centres, take_out_order, take_out_plan, take_out_steps
+from skills.nodes.take_out import (
+    set_down_centres,
+    take_out_all_order,
+    take_out_order,
+    take_out_plan,
+    take_out_steps,
+)
 from world_model.cell_layout import DEFAULT_LAYOUT
 from world_model.puzzle.figure import CUBE
 from world_model.puzzle.rotations import normalize
@@ -100,6 +106,21 @@ def test_any_placed_piece_comes_out_after_the_later_ones_that_hold_it_in(index):
         assert take_out_plan(DEFAULT_LAYOUT, assembly, k) is not None
         assembly.remove(k)
     assert take_out_order(DEFAULT_LAYOUT, assembly, letter) == ()
+
+
+@given(st.lists(st.integers(0, 6), min_size=1, max_size=4, unique=True))
+def test_every_piece_a_verify_found_off_comes_out_each_once_after_what_holds_it_in(indices):
+    assembly = built(7)
+    letters = [assembly.placed[i].letter for i in indices]
+    order = take_out_all_order(DEFAULT_LAYOUT, assembly, letters)
+    assert set(letters) <= set(order) and len(order) == len(set(order))
+    assert order[:len(take_out_order(DEFAULT_LAYOUT, assembly, letters[0]))] == \
+        take_out_order(DEFAULT_LAYOUT, assembly, letters[0])  # the worst comes out first
+    for k in order:  # undone in a feasible order: nothing on top and a grasp with room for each
+        assert not assembly.resting_on(k)
+        assert take_out_plan(DEFAULT_LAYOUT, assembly, k) is not None
+        assembly.remove(k)
+    assert take_out_all_order(DEFAULT_LAYOUT, built(7), []) == ()
 
 
 @given(st.sampled_from([k for k, _ in SOLUTION]))

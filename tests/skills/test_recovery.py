@@ -5,7 +5,16 @@ from __future__ import annotations
 from hypothesis import given
 from hypothesis import strategies as st
 
-from skills.recovery import SYMPTOMS, RecoveryBudget, Remedy, Symptom, choose_remedy, classify
+from skills.recovery import (
+    SYMPTOMS,
+    RecoveryBudget,
+    Remedy,
+    Symptom,
+    choose_remedy,
+    classify,
+    misalignments_before,
+    rejects_on_take_out,
+)
 from world_model.failures import FAILURE_KINDS, Failure, FailureCategory
 
 
@@ -108,3 +117,12 @@ def test_verify_reports_of_a_piece_gone_from_its_cells_are_told_from_a_piece_sli
 
     source = inspect.getsource(perceive)
     assert all(phrase in source for phrase in ABSENT_PHRASES)
+
+
+def test_a_piece_found_off_its_cells_a_second_time_also_has_that_placement_forbidden():
+    misplaced = f("misplaced", "L")
+    assert not rejects_on_take_out(misplaced, [])
+    assert not rejects_on_take_out(misplaced, [f("misplaced", "T"), f("grasp_empty", "L")])
+    assert rejects_on_take_out(misplaced, [misplaced])
+    assert misalignments_before(misplaced, [misplaced, f("misplaced", "T"), misplaced]) == 2
+    assert not rejects_on_take_out(f("grasp_empty", "L"), [misplaced])
