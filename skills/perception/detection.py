@@ -350,9 +350,11 @@ def _split_touching(
     segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
     settings: DetectionSettings, rng: np.random.Generator,
 ) -> list[tuple[Segment, list[_Candidate]]]:
+    # Cheapest and most common first: the exact cover (same-coloured pieces on one lattice) registers every
+    # piece of up to 8 covers, 0.2 s CPU, and cannot explain pieces touching at an angle.
     return (_split_by_color(segment, plane, table, views, models, settings, rng)
-            or _split_by_shape(segment, plane, table, views, models, settings, rng)
-            or _split_by_subtraction(segment, plane, table, views, models, settings, rng))
+            or _split_by_subtraction(segment, plane, table, views, models, settings, rng)
+            or _split_by_shape(segment, plane, table, views, models, settings, rng))
 
 
 def _split_by_subtraction(
