@@ -31,3 +31,109 @@ def test_one_finger_on_another_piece_counts():
 
 def test_robot_self_contacts_do_not_count():
     assert robot_contacts([("link_6", "rg2"), (L, R), ("rg2", L)], None) == set()
+
+
+# --- the carried piece, the first-touch grace and the per-tick scan (count_new_contacts) ---
+
+from types import SimpleNamespace  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from trees.safety_monitor import (  # noqa: E402
+    FIRST_TOUCH_GRACE_S,
+    SafetyCounters,
+    carried_contacts,
+    contact_pairs,
+    count_new_contacts,
+    gripped_pieces,
+)
+
+BODIES = ["world", "link_5", L, R, "piece_A", "piece_B", "piece_C"]
+
+
+class FakeSim:
+    """A stand-in for the simulator: one geom per body (the world's is the table), contacts set per tick."""
+
+    def __init__(self) -> None:
+        model = SimpleNamespace(ngeom=len(BODIES), geom_bodyid=np.arange(len(BODIES)))
+        model.body = lambda i: SimpleNamespace(name=BODIES[i])
+        model.geom = lambda g: SimpleNamespace(name="table" if g == 0 else "")
+        self.model = model
+        self.data = SimpleNamespace(time=0.0, ncon=0, contact=None)
+
+    def touch(self, t: float, *pairs: tuple[str, str]) -> None:
+        index = {**{b: i for i, b in enumerate(BODIES)}, "table": 0}
+        g = np.array([[index[a], index[b]] for a, b in pairs], dtype=int).reshape(-1, 2)
+        self.data.time, self.data.ncon = t, len(pairs)
+        self.data.contact = SimpleNamespace(geom1=g[:, 0], geom2=g[:, 1])
+
+
+def run_ticks(ticks: list[tuple[float, list[tuple[str, str]]]], target: str | None = None) -> SafetyCounters:
+    sim, safety = FakeSim(), SafetyCounters()
+    for t, pairs in ticks:
+        sim.touch(t, *pairs)
+        count_new_contacts(safety, sim, target)
+    return safety
+
+
+def test_a_carried_piece_hitting_another_piece_counts_once_per_contact():
+    grip = [(L, "piece_A"), (R, "piece_A")]
+    safety = run_ticks([(0.0, grip), (0.1, [*grip, ("piece_A", "piece_B")]), (0.2, [*grip, ("piece_B", "piece_A")]),
+                        (0.3, grip), (0.4, [*grip, ("piece_A", "piece_B")])], target="piece_A")
+    assert safety.collisions == 2
+    assert safety.collision_pairs == {("piece_A", "piece_B")}
+
+
+def test_a_contact_that_existed_before_the_grip_is_not_a_hit():
+    rest = [("piece_A", "piece_B"), ("table", "piece_A")]
+    grip = [(L, "piece_A"), (R, "piece_A")]
+    safety = run_ticks([(0.0, rest), (0.1, [*rest, (L, "piece_A")]), (0.2, [*rest, *grip])], target="piece_A")
+    assert safety.collisions == 0
+
+
+def test_resting_pieces_touching_each_other_do_not_count():
+    assert run_ticks([(0.0, [("piece_A", "piece_B")]), (0.1, [("piece_C", "piece_B")])]).collisions == 0
+
+
+def test_the_carried_piece_on_the_table_does_not_count():
+    grip = [(L, "piece_A"), (R, "piece_A")]
+    assert run_ticks([(0.0, grip), (0.1, [*grip, ("piece_A", "table")])]).collisions == 0
+
+
+def test_a_first_finger_on_an_unplanned_piece_that_is_then_gripped_is_a_grasp():
+    # A take-out has no planned grasp: one finger reaches the piece a few ticks before the other.
+    safety = run_ticks([(0.0, [(L, "piece_B")]), (0.1, [(L, "piece_B")]), (0.15, [(L, "piece_B"), (R, "piece_B")]),
+                        (2.0, [(L, "piece_B"), (R, "piece_B")])])
+    assert safety.collisions == 0
+
+
+def test_a_finger_brushing_an_unplanned_piece_counts_after_the_grace():
+    safety = run_ticks([(0.0, [(L, "piece_B")]), (0.1, []), (FIRST_TOUCH_GRACE_S - 0.05, []),
+                        (FIRST_TOUCH_GRACE_S + 0.05, [])])
+    assert safety.collisions == 1
+    assert safety.collision_pairs == {(L, "piece_B")}
+
+
+def test_arm_contacts_count_at_once():
+    assert run_ticks([(0.0, [("link_5", "table")])]).collisions == 1
+
+
+def test_gripped_and_carried_rules():
+    assert gripped_pieces([(L, "piece_A"), ("piece_A", R), (L, "table"), (R, "table")]) == {"piece_A"}
+    now = {("piece_A", "piece_B"), ("piece_B", "piece_C")}
+    assert carried_contacts(now, {("piece_B", "piece_C")}, {"piece_B"}) == {("piece_B", "piece_A")}
+    assert carried_contacts(now, set(), set()) == set()
+
+
+def test_contact_pairs_reads_mujocos_contact_arrays():
+    xml = """<mujoco><worldbody><geom name="table" type="plane" size="1 1 0.1"/>
+      <body name="piece_A" pos="0 0 0.0249"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
+      <body name="other" pos="0.5 0 0.0249"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
+      </worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    pairs = contact_pairs(SimpleNamespace(model=model, data=data))
+    assert data.ncon >= 2  # the piece's and the other box's corners on the table
+    assert pairs and set(pairs) == {("table", "piece_A")}
