@@ -44,6 +44,7 @@ class Remedy(enum.Enum):
     REGRASP = "re_grasp"
     TAKE_OUT = "take_out"
     CLEAR_STAND = "clear_stand"  # the piece on the regrasp stand goes back to the table (the stand dead end)
+    CLEAR_FOOTPRINT = "clear_footprint"  # a piece lying in the assembly's footprint goes to the staging area
     OTHER_PLACEMENT = "other_placement"
     WAIT_AND_RETRY = "wait_and_retry"  # an operator stop: wait until motion is allowed again, then go on
     WAIT_FOR_OPERATOR = "wait_for_operator"

@@ -1,5 +1,9 @@
 """Clearing the regrasp stand, as pure functions: when the piece on the stand cannot go next and no other
 first step works without the stand (the stand dead end, trial seed 5012), the piece goes back to the table.
+The same steps clear the assembly's footprint: a piece that slipped or was knocked into it and is seen lying there
+(not placed) blocks transfers into the cells around it (trial seed 7010: L slipped there and six planning
+collisions "held touches piece:L" followed), so after a planning, sequence or motion failure it is set down on
+the staging area first.
 
 Design: the piece is gripped top-down where it rests on the stand (its own best grasp run, nothing around it
 on the stand) and set down in the same orientation on a free staging spot with take_out.py's steps, so the
@@ -7,6 +11,8 @@ normal cycle then plans it from the table like any other piece (a flip later if 
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -16,6 +22,7 @@ from skills.recovery import Remedy
 from world_model.failures import Failure, FailureCategory
 
 MAX_STAND_CLEARS = 2  # per run: a stand piece set back on the table twice and still a dead end is not the stand
+MAX_FOOTPRINT_CLEARS = 3  # per run: pieces lifted out of the assembly's footprint (each a pick and a set-down)
 
 
 def wants_stand_cleared(failure: Failure, stand_letter: str | None, clears_so_far: int) -> bool:
@@ -23,6 +30,29 @@ def wants_stand_cleared(failure: Failure, stand_letter: str | None, clears_so_fa
     already tried letting it wait for a direct first step of another piece), within MAX_STAND_CLEARS."""
     return (failure.category is FailureCategory.SEQUENCE and stand_letter is not None
             and clears_so_far < MAX_STAND_CLEARS)
+
+
+def wants_footprint_cleared(failure: Failure, in_footprint: Sequence[str], clears_so_far: int) -> bool:
+    """Whether to lift the pieces lying in the assembly's footprint out before anything else: a planning or
+    sequence failure, or a motion that failed (an arm blocked by what lies there), within MAX_FOOTPRINT_CLEARS."""
+    blocking = failure.category in (FailureCategory.PLANNING, FailureCategory.SEQUENCE) or (
+        failure.category is FailureCategory.EXECUTION and failure.kind != "stop")
+    return blocking and bool(in_footprint) and clears_so_far < MAX_FOOTPRINT_CLEARS
+
+
+def pieces_in_footprint(grids: Mapping[str, RestingGrid], placed: Sequence[str],
+                        area: tuple[tuple[float, float], tuple[float, float]]) -> list[str]:
+    """The pieces not placed whose believed rest (`grids`, the chooser's table grids) has a cube centre over the
+    assembly's footprint `area` ((low xy, high xy)), in letter order."""
+    (lx, ly), (hx, hy) = area
+    out = []
+    for letter, grid in sorted(grids.items()):
+        if letter in placed:
+            continue
+        centres = np.array([grid.world(np.array(c, dtype=float)) for c in grid.cells])
+        if np.any((centres[:, 0] >= lx) & (centres[:, 0] <= hx) & (centres[:, 1] >= ly) & (centres[:, 1] <= hy)):
+            out.append(letter)
+    return out
 
 
 def stand_clear_plan(letter: str, grid: RestingGrid) -> TakeOutPlan | None:
@@ -42,3 +72,8 @@ def stand_clear_plan(letter: str, grid: RestingGrid) -> TakeOutPlan | None:
 def stand_clears_so_far(remedies) -> int:
     """How many times this run chose to clear the stand (from world.failures.remedies)."""
     return sum(1 for _, _, remedy in remedies if remedy == Remedy.CLEAR_STAND.value)
+
+
+def footprint_clears_so_far(remedies) -> int:
+    """How many times this run chose to clear the assembly's footprint (from world.failures.remedies)."""
+    return sum(1 for _, _, remedy in remedies if remedy == Remedy.CLEAR_FOOTPRINT.value)

@@ -18,8 +18,16 @@ import numpy as np
 
 from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, MAP_IO, OPERATOR_IO, PIECES_IO, PLAN_IO, cell_of
 from skills.nodes.choose import stand_piece, table_grids
-from skills.nodes.clear_stand import stand_clear_plan, stand_clears_so_far, wants_stand_cleared
+from skills.nodes.clear_stand import (
+    footprint_clears_so_far,
+    pieces_in_footprint,
+    stand_clear_plan,
+    stand_clears_so_far,
+    wants_footprint_cleared,
+    wants_stand_cleared,
+)
 from skills.nodes.geometry import top_down_pose
+from skills.nodes.observers import assembly_area
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal, yaw_of
 from skills.nodes.take_out import (
     absent_from_cells,
@@ -106,6 +114,14 @@ class Recover(StatefulAction):
             # Cheaper than undoing a placement, and the chooser already tried letting the stand piece wait.
             self.remedy = Remedy.CLEAR_STAND
             self.stand_queue = [on_stand_now]
+            backtrack = False
+        in_footprint = pieces_in_footprint(grids, assembly.placed_letters, assembly_area(cell.layout))
+        if (self.remedy is not Remedy.CLEAR_STAND and len(failures.remedies) + 1 <= budget.per_run
+                and wants_footprint_cleared(failure, in_footprint, footprint_clears_so_far(failures.remedies))):
+            # What lies in the footprint blocks the transfers around it; lifting it out comes before any other
+            # remedy (the cycle then plans it from the staging area like any other piece).
+            self.remedy = Remedy.CLEAR_FOOTPRINT
+            self.stand_queue = list(in_footprint)
             backtrack = False
         if backtrack:
             # A dead end (no placement of what is left works): undo the last placement and forbid it as the

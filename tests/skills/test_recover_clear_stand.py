@@ -11,12 +11,17 @@ from hypothesis import strategies as st
 from skills.nodes.cell import MotionSettings
 from skills.nodes.choose import stand_piece, table_grids
 from skills.nodes.clear_stand import (
+    MAX_FOOTPRINT_CLEARS,
     MAX_STAND_CLEARS,
+    footprint_clears_so_far,
+    pieces_in_footprint,
     stand_clear_plan,
     stand_clears_so_far,
+    wants_footprint_cleared,
     wants_stand_cleared,
 )
 from skills.nodes.geometry import RestingGrid
+from skills.nodes.observers import assembly_area
 from skills.nodes.take_out import set_down_centres, take_out_steps
 from skills.recovery import Remedy
 from world_model.cell_layout import DEFAULT_LAYOUT
@@ -93,3 +98,35 @@ def test_a_set_down_piece_rests_on_the_table_with_a_grown_covariance():
     assert estimate.location is PieceLocation.ON_TABLE and estimate.last_seen == 9.0
     assert np.allclose(estimate.cube_centres, centres) and estimate.cube_size == CUBE
     assert estimate.position_sigma == pytest.approx(0.01) and estimate.rotation_sigma == pytest.approx(0.2)
+
+
+def table_grid(letter: str, x: float, y: float, yaw: float = 0.0) -> RestingGrid:
+    """`letter` lying flat on the table, its first cube centred at (x, y)."""
+    z = DEFAULT_LAYOUT.table_height + CUBE / 2
+    return RestingGrid(yaw, np.array([x, y, z]), normalize(piece_by_name(letter).cells), CUBE)
+
+
+def test_a_piece_lying_in_the_assembly_footprint_is_found_and_one_on_the_staging_area_is_not():
+    area = assembly_area(DEFAULT_LAYOUT)
+    (lx, ly), (hx, hy) = area
+    sx, sy = DEFAULT_LAYOUT.staging.center
+    # V's first cube 10 mm beyond the footprint's high-x edge, its others (yaw pi: -x) back over it.
+    grids = {"L": table_grid("L", (lx + hx) / 2, (ly + hy) / 2, 0.4), "T": table_grid("T", sx, sy),
+             "V": table_grid("V", hx + 0.01, (ly + hy) / 2, np.pi)}
+    assert pieces_in_footprint(grids, (), area) == ["L", "V"]
+    assert pieces_in_footprint(grids, ("L",), area) == ["V"]  # a placed piece belongs there
+    assert pieces_in_footprint({"T": grids["T"], "V": table_grid("V", hx + 0.01, (ly + hy) / 2)}, (), area) == []
+
+
+def test_the_footprint_is_cleared_after_blocking_failures_only_and_at_most_three_times():
+    collision = Failure(1.0, FailureCategory.PLANNING, "collision", "root/plan_grasp", "held touches piece:L[3]", "B")
+    driver = Failure(1.0, FailureCategory.EXECUTION, "driver_error", "root/place", "arm failed", "A")
+    stop = Failure(1.0, FailureCategory.EXECUTION, "stop", "root/place", "stopped", "A")
+    slip = Failure(1.0, FailureCategory.GRASP, "slip", "root/place", "left the gripper", "L")
+    assert wants_footprint_cleared(collision, ["L"], 0) and wants_footprint_cleared(driver, ["L"], 0)
+    assert wants_footprint_cleared(sequence_failure(), ["L"], MAX_FOOTPRINT_CLEARS - 1)
+    assert not wants_footprint_cleared(collision, ["L"], MAX_FOOTPRINT_CLEARS)
+    assert not wants_footprint_cleared(collision, [], 0)
+    assert not wants_footprint_cleared(stop, ["L"], 0) and not wants_footprint_cleared(slip, ["L"], 0)
+    remedies = [(1.0, "planning/collision", Remedy.CLEAR_FOOTPRINT.value), (2.0, "planning/collision", "take_out")]
+    assert footprint_clears_so_far(remedies) == 1 and stand_clears_so_far(remedies) == 0
