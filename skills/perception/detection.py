@@ -359,17 +359,21 @@ def _split_touching(
 
 def _split_by_subtraction(
     segment: Segment, plane: Plane, table: TableRaster, views: Sequence[DepthView], models: dict[str, PieceModel],
-    settings: DetectionSettings, rng: np.random.Generator, pieces_left: int = 2,
+    settings: DetectionSettings, rng: np.random.Generator, pieces_left: int = 3,
 ) -> list[tuple[Segment, list[_Candidate]]]:
     # Pieces touching at an angle share no lattice, and a colour split rarely gives them clean parts (side
-    # faces by the contact join the wrong piece, which then matches no column grid). But one part is often
-    # explained: that piece takes the points its fitted surface explains, and the rest of the segment is
-    # fitted again as one piece or, up to three pieces in all, split again.
+    # faces by the contact go to the wrong piece, which then matches no column grid). But a part, or its core
+    # (its points more than half a cube from the other parts), is often explained: that piece takes the points
+    # its fitted surface explains, and the rest of the segment is fitted again as one piece or, up to three
+    # pieces in all, split again.
     level = _level_mask(segment, plane)
     margin = settings.registration.inlier_distance + 0.001
     for parts in (2, 3):
-        for part in split_level_faces_by_color(segment, level, parts):
-            if len(part.points) < settings.min_segment_points or len(part.points) == len(segment.points):
+        splits = (split_level_faces_by_color(segment, level, parts), split_by_color(segment, parts))
+        # Whole parts first (their fits take more of the piece's points), then their cores.
+        for part in [*(p for split in splits for p in split if len(split) > 1),
+                     *(core for split in splits for core in _cores(split, settings.cube_size / 2))]:
+            if len(part.points) < settings.min_segment_points:
                 continue
             candidates = _fit_segment(part, plane, table, views, models, settings, rng)
             if not candidates or not _acceptable(candidates[0], settings):
@@ -392,6 +396,18 @@ def _split_by_subtraction(
                 if split:
                     return [(own, own_candidates), *split]
     return []
+
+
+def _cores(parts: list[Segment], clearance: float) -> list[Segment]:
+    # Each part without its points within `clearance` of another part: where labels are wrong, at the contact.
+    if len(parts) < 2:
+        return []
+    cores = []
+    for k, part in enumerate(parts):
+        others = np.concatenate([p.points for j, p in enumerate(parts) if j != k])
+        keep = cKDTree(others).query(part.points, distance_upper_bound=clearance)[0] > clearance
+        cores.append(Segment(part.points[keep], None if part.colors is None else part.colors[keep]))
+    return cores
 
 
 def _split_by_color(
