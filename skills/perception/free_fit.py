@@ -77,6 +77,22 @@ def _facing_surface(model: PieceModel, rotation: np.ndarray, cameras: np.ndarray
     return surface[facing] if facing.any() else surface
 
 
+_DISTINCT_LATTICES: dict[str, list[np.ndarray]] = {}
+
+
+def _distinct_lattice_rotations(model: PieceModel) -> list[np.ndarray]:
+    # The 24 cube rotations up to the piece's symmetry: R @ S is the same pose as R, so a lattice rotation L
+    # and L @ S give the same candidate (half of the 24 for the V, T, Z and P).
+    kept = _DISTINCT_LATTICES.get(model.letter)
+    if kept is None:
+        kept = []
+        for lattice in (np.asarray(r, dtype=float) for r in ROTATIONS):
+            if not any(np.allclose(other.T @ lattice, s, atol=1e-6) for other in kept for s in model.symmetries):
+                kept.append(lattice)
+        _DISTINCT_LATTICES[model.letter] = kept
+    return kept
+
+
 def _settle_translation(pose: np.ndarray, model: PieceModel, probe: np.ndarray, steps: int = 3) -> np.ndarray:
     # Translation-only ICP: the centroid of the faces a camera should see is several mm off the centroid of
     # the faces it did see (uneven point density over the views), enough to rank a wrong orientation first.
@@ -124,8 +140,8 @@ def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Se
     for letter, model in models.items():
         scored = []
         for frame in frames:
-            for lattice in ROTATIONS:
-                rotation = frame @ np.asarray(lattice, dtype=float)
+            for lattice in _distinct_lattice_rotations(model):
+                rotation = frame @ lattice
                 facing = _facing_surface(model, rotation, cameras, centre)
                 pose = _settle_translation(make_transform(rotation, centre - facing.mean(axis=0)), model, probe)
                 scored.append((chamfer(pose, facing), pose, facing))
