@@ -5,8 +5,9 @@ Arms, each adding one thing to the previous: plain DQN without the mask (illegal
 with the `invalid` penalty), + legal-action mask, + curriculum, then the head compared (flat -> the
 paper's split Q_ori + Q_pos -> our cells head -> the afterstate network); the cells head and the
 afterstate network also with exact-planner demonstrations (DQfD; both also with the consistent
-agent-mode demonstrator, the cells head also with DQfD's pre-training phase on them). Arms without demonstrations are the
-pure-RL results. Every arm uses the gravity-symmetry replay augmentation of FAST_PRESET.
+agent-mode demonstrator, the cells head also with DQfD's pre-training phase on them, and with pre-training only on
+the exhaustive demonstrator's 24,061 states). Arms without demonstrations are the pure-RL results. Every arm but
+the exhaustive one uses the gravity-symmetry replay augmentation of FAST_PRESET (its tie-breaks are not symmetric).
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ ARMS: dict[str, DQNConfig] = {
     "cells+consistent-pretrain": replace(_BASE, head="cells", demo_episodes=2000, demonstrator="consistent",
                                          pretrain_updates=2000, batch_size=128, epsilon_start=0.1,
                                          epsilon_decay_episodes=2000),
+    # Session 4's recipe: pre-training only, on the exhaustive demonstrations (every completable state once).
+    "cells+exhaustive-pretrain": replace(_BASE, head="cells", demo_episodes=1, demonstrator="exhaustive",
+                                         pretrain_updates=10**9, batch_size=256, symmetry_augment=False),
     "afterstate": replace(AFTERSTATE_PRESET, demo_episodes=0),
     "afterstate+demos": replace(AFTERSTATE_PRESET, demo_episodes=2000),
     "afterstate+consistent-demos": replace(AFTERSTATE_PRESET, demo_episodes=2000, demonstrator="consistent"),

@@ -45,3 +45,11 @@ def test_ranked_actions_start_with_the_decision_and_fall_in_q():
         assert list(q) == sorted(q, reverse=True)
         legal = set(np.flatnonzero(cube_oracle.legal_actions(occ, rem)).tolist())
         assert set(actions.tolist()) == legal
+
+
+def test_shipped_agent_checkpoint_keeps_a_completion_in_every_completable_state():
+    from learned_policy.exhaustive import greedy_coverage
+
+    policy = PlacementPolicy.load(order="agent")
+    report = greedy_coverage(policy.network.q_values, mask=policy.mask)
+    assert report.states == 24_061 and report.fatal == 0, report.fatal_by_pieces_left
