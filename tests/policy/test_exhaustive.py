@@ -89,3 +89,12 @@ def test_greedy_coverage_is_exact_for_the_demonstrator_and_catches_a_bad_policy(
     # Always the lowest legal index: fatal somewhere (the paper's mask allows dead-end moves by design).
     lowest = greedy_coverage(lambda obs: np.tile(-np.arange(688, dtype=np.float32), (len(obs), 1)))
     assert 0 < lowest.fatal < lowest.states and sum(lowest.fatal_by_pieces_left.values()) == lowest.fatal
+
+
+def test_weights_repeat_the_states_with_that_many_pieces_left():
+    from learned_policy.exhaustive import exhaustive_transitions
+
+    cols = exhaustive_transitions(weights={4: 3, 7: 0})
+    assert len(cols["occ"]) == 24_061 + 2 * 9_346 - 1
+    left = np.bitwise_count(cols["rem"].astype(np.int64))
+    assert (left == 4).sum() == 3 * 9_346 and (left == 7).sum() == 0
