@@ -9,10 +9,14 @@ between
 - a finger and anything but the piece it grips (the planned grasp's piece, or a piece both fingers touch); a
   finger that touches a piece nobody planned to grip counts only if the piece is not gripped by both fingers
   within `FIRST_TOUCH_GRACE_S` (a take-out's first finger reaching its piece is a grasp, not a collision);
-- a carried piece (gripped by both fingers) and another piece, placed or resting (a piece that already touched
-  the other before it was gripped, e.g. resting side by side on the table, is not a new contact).
-The carried piece touching the table, the stand or the fixture is not counted: setting a piece down on them is
-the task. World geoms are named by geom (table, regrasp_stand, fixture_x, ...), the rest by body.
+- a carried piece (gripped by both fingers) and another piece, placed or resting, touching side on (a piece that
+  already touched the other before it was gripped, e.g. resting side by side on the table, is not a new contact).
+The carried piece touching the table, the stand or the fixture is not counted, nor a piece under it (a contact
+normal within 30 deg of vertical; nothing is ever above a piece carried top-down): setting a piece down on them
+is the task, and cubes 2 % larger than nominal make a piece touch its support a little before the release
+(seed 7). A carried piece that lands on a wrong piece far above its seat tilts in the grip and then touches it
+side on, which counts. World geoms are named by geom (table,
+regrasp_stand, fixture_x, ...), the rest by body.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import numpy as np
 ROBOT_BODIES = ("base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "rg2", "d435i")
 FINGER_BODIES = ("finger_l_body", "finger_r_body")
 FIRST_TOUCH_GRACE_S = 0.5  # s: a gripper closes on a piece well within this after its first finger touches it
+VERTICAL_NORMAL_Z = 0.866  # |normal z| at or above this (30 deg from vertical) makes a piece-piece contact a stacking
 
 
 @dataclass
@@ -79,13 +84,32 @@ def contact_pairs(sim_world: Any) -> list[tuple[str, str]]:
     return list(zip(table.names[g1[keep]].tolist(), table.names[g2[keep]].tolist(), strict=True))
 
 
+def side_contacts(sim_world: Any) -> set[tuple[str, str]]:
+    """The piece-piece contacts now, each as a sorted pair, less the stackings: a contact whose normal is within
+    30 deg of vertical counts as the upper piece resting on (or being set down on) the lower one."""
+    m, d = sim_world.model, sim_world.data
+    n = int(d.ncon)
+    if n == 0:
+        return set()
+    table = _contact_names(m)
+    g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+    names1, names2 = table.names[g1], table.names[g2]
+    pieces = np.array([a.startswith("piece_") and b.startswith("piece_") and a != b
+                       for a, b in zip(names1.tolist(), names2.tolist(), strict=True)], dtype=bool)
+    if not pieces.any():
+        return set()
+    vertical = np.abs(d.contact.frame[:n, 2]) >= VERTICAL_NORMAL_Z
+    keep = pieces & ~vertical
+    return {tuple(sorted((a, b))) for a, b in zip(names1[keep].tolist(), names2[keep].tolist(), strict=True)}
+
+
 def count_new_contacts(safety: SafetyCounters, sim_world: Any, grasp_target: str | None) -> None:
     """Add the collisions that began this tick to `safety` (`grasp_target`: the planned grasp's body name)."""
     now = float(sim_world.data.time)
     pairs = contact_pairs(sim_world)
     gripped = gripped_pieces(pairs)
     touching = robot_contacts(pairs, grasp_target)
-    pieces_touching = piece_contacts(pairs)
+    pieces_touching = side_contacts(sim_world)
     new = touching - safety._touching
     new |= carried_contacts(pieces_touching, safety._pieces_touching, gripped)
     for pair in new:
@@ -117,11 +141,6 @@ def gripped_pieces(pairs: list[tuple[str, str]]) -> set[str]:
             if finger in fingers:
                 fingers[finger].add(other)
     return {b for b in set.intersection(*fingers.values()) if b.startswith("piece_")}
-
-
-def piece_contacts(pairs: list[tuple[str, str]]) -> set[tuple[str, str]]:
-    """The piece-piece contacts, each as a sorted pair."""
-    return {tuple(sorted((a, b))) for a, b in pairs if a != b and a.startswith("piece_") and b.startswith("piece_")}
 
 
 def carried_contacts(pieces_now: set[tuple[str, str]], pieces_before: set[tuple[str, str]],

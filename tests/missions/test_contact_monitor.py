@@ -47,9 +47,10 @@ from trees.safety_monitor import (  # noqa: E402
     contact_pairs,
     count_new_contacts,
     gripped_pieces,
+    side_contacts,
 )
 
-BODIES = ["world", "link_5", L, R, "piece_A", "piece_B", "piece_C"]
+BODIES = ["world", "link_5", L, R, "piece_A", "piece_B", "piece_C", "piece_T", "piece_Z"]
 
 
 class FakeSim:
@@ -62,17 +63,24 @@ class FakeSim:
         self.model = model
         self.data = SimpleNamespace(time=0.0, ncon=0, contact=None)
 
-    def touch(self, t: float, *pairs: tuple[str, str]) -> None:
+    def touch(self, t: float, *pairs: tuple[str, str], vertical: tuple[tuple[str, str], ...] = ()) -> None:
+        """Set this tick's contacts: side on (horizontal normal) unless the pair is in `vertical`."""
         index = {**{b: i for i, b in enumerate(BODIES)}, "table": 0}
         g = np.array([[index[a], index[b]] for a, b in pairs], dtype=int).reshape(-1, 2)
+        frame = np.zeros((len(pairs), 9))
+        frame[:, 0] = 1.0
+        for i, pair in enumerate(pairs):
+            if pair in vertical:
+                frame[i, :3] = (0.0, 0.0, -1.0)
         self.data.time, self.data.ncon = t, len(pairs)
-        self.data.contact = SimpleNamespace(geom1=g[:, 0], geom2=g[:, 1])
+        self.data.contact = SimpleNamespace(geom1=g[:, 0], geom2=g[:, 1], frame=frame)
 
 
-def run_ticks(ticks: list[tuple[float, list[tuple[str, str]]]], target: str | None = None) -> SafetyCounters:
+def run_ticks(ticks: list[tuple[float, list[tuple[str, str]]]], target: str | None = None,
+              vertical: tuple[tuple[str, str], ...] = ()) -> SafetyCounters:
     sim, safety = FakeSim(), SafetyCounters()
     for t, pairs in ticks:
-        sim.touch(t, *pairs)
+        sim.touch(t, *pairs, vertical=vertical)
         count_new_contacts(safety, sim, target)
     return safety
 
@@ -90,6 +98,18 @@ def test_a_contact_that_existed_before_the_grip_is_not_a_hit():
     grip = [(L, "piece_A"), (R, "piece_A")]
     safety = run_ticks([(0.0, rest), (0.1, [*rest, (L, "piece_A")]), (0.2, [*rest, *grip])], target="piece_A")
     assert safety.collisions == 0
+
+
+def test_a_carried_piece_set_down_on_the_piece_under_it_is_not_a_hit_but_tilting_against_it_is():
+    # Seed 7: B's cube, 2 % larger pieces under it, meets T's top just before the release.
+    grip = [(L, "piece_B"), (R, "piece_B")]
+    on_top = ("piece_B", "piece_T")
+    assert run_ticks([(0.0, grip), (0.1, [*grip, on_top])], vertical=(on_top,)).collisions == 0
+    # Seed 6063: Z lands on B's top 25 mm above its seat, tilts in the grip and meets B side on.
+    grip = [(L, "piece_Z"), (R, "piece_Z")]
+    landing, side = ("piece_Z", "piece_B"), ("piece_B", "piece_Z")
+    safety = run_ticks([(0.0, grip), (0.1, [*grip, landing]), (0.2, [*grip, landing, side])], vertical=(landing,))
+    assert safety.collisions == 1 and safety.collision_pairs == {("piece_Z", "piece_B")}
 
 
 def test_resting_pieces_touching_each_other_do_not_count():
@@ -137,3 +157,18 @@ def test_contact_pairs_reads_mujocos_contact_arrays():
     pairs = contact_pairs(SimpleNamespace(model=model, data=data))
     assert data.ncon >= 2  # the piece's and the other box's corners on the table
     assert pairs and set(pairs) == {("table", "piece_A")}
+
+
+def test_side_contacts_reads_the_normals_stacked_is_not_side_on():
+    def pieces_at(second: str) -> set:
+        xml = f"""<mujoco><worldbody><geom name="table" type="plane" size="1 1 0.1"/>
+          <body name="piece_A" pos="0 0 0.0249"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
+          <body name="piece_B" pos="{second}"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
+          </worldbody></mujoco>"""
+        model = mujoco.MjModel.from_xml_string(xml)
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        return side_contacts(SimpleNamespace(model=model, data=data))
+
+    assert pieces_at("0 0 0.0748") == set()  # B resting on A
+    assert pieces_at("0.0499 0 0.0249") == {("piece_A", "piece_B")}  # B beside A, touching side on
