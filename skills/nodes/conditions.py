@@ -3,12 +3,14 @@ stopped by the operator."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import ClassVar
 
-from skills.nodes.base import ASSEMBLY_IN, OPERATOR_IO, PIECES_IN, PLAN_IO, ROBOT_IN
+from skills.nodes.base import ASSEMBLY_IN, FAILURES_IO, OPERATOR_IO, PIECES_IN, PLAN_IO, ROBOT_IN
 from skills.nodes.look import estimate_sigmas
 from trees.engine import Condition, Param, Port, register_node
-from world_model.state import PieceLocation
+from world_model.failures import Failure, FailureCategory
+from world_model.state import AssemblySection, PieceLocation
 
 
 @register_node
@@ -20,6 +22,31 @@ class AssemblyComplete(Condition):
     def check(self) -> bool:
         """Whether the assembly is complete."""
         return self.read("assembly").complete
+
+
+def pieces_found_off(assembly: AssemblySection, history: Sequence[Failure]) -> list[str]:
+    """The placed pieces a Verify reported off their cells after the last placement (a piece placed since was
+    verified with the whole assembly, which clears earlier reports; a piece taken out and placed again has a later
+    placement time): the build is not done while one is left, whatever the cells booked say."""
+    if not assembly.placed:
+        return []
+    last = max(p.time for p in assembly.placed)
+    placed = set(assembly.placed_letters)
+    return sorted({f.piece for f in history if f.category is FailureCategory.PLACEMENT and f.kind == "misaligned"
+                   and f.piece in placed and f.time >= last})
+
+
+@register_node
+class NoPieceFoundOff(Condition):
+    """SUCCESS when no placed piece was reported off its cells since it was placed: with AssemblyComplete the
+    tree's final check, so a run whose recovery gave up on a misplaced piece with all cells booked ends in FAILURE
+    (trial seed 9025 in session 4 ended SUCCESS with 1 of 7 pieces within 6 mm of its cells)."""
+
+    PORTS: ClassVar[tuple[Port, ...]] = (ASSEMBLY_IN, FAILURES_IO)
+
+    def check(self) -> bool:
+        """Whether every placed piece stands unchallenged by a later Verify."""
+        return not pieces_found_off(self.read("assembly"), self.read("failures").history)
 
 
 @register_node

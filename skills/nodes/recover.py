@@ -7,7 +7,9 @@ the fingers) stays where it was instead of being carried off by the next move. T
 (`skills/nodes/take_out.py`) first lifts the later placements out in reverse order until nothing rests on it
 and the fingers have room, sets each down on the staging area and un-places it in the world model; the normal cycle then perceives, plans and places it again. The stand
 dead end (no legal placement while a piece sits on the regrasp stand) sets the stand piece back on the table
-(`skills/nodes/clear_stand.py`) with the same set-down steps, before undoing any placement.
+(`skills/nodes/clear_stand.py`) with the same set-down steps, before undoing any placement; a piece seen lying in
+the assembly's footprint (not placed) is lifted out to the staging area the same way after a planning, sequence or
+motion failure (`clear_footprint`). A Verify that finds several pieces off gets all of them taken out.
 """
 
 from __future__ import annotations

@@ -59,4 +59,8 @@ subtrees:
                             children:
                               - PlaceOne: {name: place_one, autoremap: true}
                               - Recover: {name: recover}
-              - AssemblyComplete: {name: done}
+              - Sequence:  # done: every cell booked, and no placed piece reported off since it was placed
+                  name: done
+                  children:
+                    - AssemblyComplete: {name: complete}
+                    - NoPieceFoundOff: {name: none_off}
