@@ -289,6 +289,12 @@ def _explain_segments(
     per_segment: list[tuple[Segment, list[_Candidate]]] = []
     unexplained: list[Segment] = []
     for segment in segments:
+        if float(plane.height(segment.points).max()) < settings.cube_size / 2:
+            # Lower than half a cube: no piece (a piece rests on a face, an edge or a neighbour, its top at
+            # least a cube up). A strip of the cell 11 mm high is in every benchmark scene, and its failed
+            # fits and splits cost 12-18 ms CPU per scene. Left unexplained, it may still merge as a fragment.
+            unexplained.append(segment)
+            continue
         candidates = _fit_segment(segment, plane, table, views, models, settings, rng)
         if candidates and _acceptable(candidates[0], settings):
             per_segment.append((segment, candidates))
