@@ -1,6 +1,9 @@
-"""Shared pytest configuration: hypothesis profiles sized for 2-core CI machines."""
+"""Shared pytest configuration: headless MuJoCo rendering and hypothesis profiles sized for 2-core CI machines."""
 
 import os
+
+# Before any test module imports mujoco: its GL backend is chosen at import (`pytest tests/missions` alone aborted).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 from hypothesis import HealthCheck, settings
 
