@@ -17,6 +17,7 @@ ASSEMBLY_TOP_MARGIN = 0.006
 # Sideways margin (m) around a placed cube's planned box and the fixture: placed pieces sit 1-3 mm off their
 # cells, and the depth noise is 2 mm.
 PLACED_MARGIN = 0.005
+TABLE_OFFSET_BOUND = 0.012  # m: the table may sit up to 10 mm off its nominal height before the map measures it
 
 
 class CameraObserver:
@@ -36,7 +37,8 @@ class CameraObserver:
         """Detections of the given letters in the views. By default the assembly's whole footprint is left out;
         with `assembly_top` (base-frame z of the highest placed cube's top) only below that top (a piece that
         fell onto the assembly is found); with `placed_centres` (the placed pieces' planned cube centres, base
-        frame) only the fixture and those cubes: a piece knocked or slipped beside them is found too."""
+        frame; none placed: an empty array) only the fixture and those cubes: a piece knocked, slipped or
+        mistakenly set down in the footprint is found too."""
         from dataclasses import replace
 
         from skills.perception.detection import detect_pieces
@@ -44,7 +46,7 @@ class CameraObserver:
 
         depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
         settings = self.settings
-        if placed_centres is not None and len(placed_centres):
+        if placed_centres is not None:
             settings = replace(self.settings, excluded_areas=(),
                                excluded_boxes=placed_boxes(self.layout, np.asarray(placed_centres, dtype=float)))
         elif assembly_top is not None:
@@ -116,14 +118,18 @@ def placed_boxes(layout: CellLayout, placed_centres: np.ndarray,
                  margin: float = PLACED_MARGIN) -> tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]:
     """(low xyz, high xyz) boxes of the assembly's known geometry: the L-shaped fixture's two walls and each
     placed cube's planned box, widened by `margin` (ASSEMBLY_TOP_MARGIN above). The floor is the lowest
-    planned cube's bottom (the measured table)."""
+    planned cube's bottom (the measured table); with nothing placed, the layout's table height, whose unknown
+    offset (TABLE_OFFSET_BOUND) widens the walls' boxes up and down."""
     s, t, h = layout.cube_size, layout.fixture_thickness, layout.fixture_height
     ox, oy, _ = layout.assembly_origin
-    floor = float(np.min(placed_centres[:, 2])) - s / 2
+    if len(placed_centres):
+        floor, slack = float(np.min(placed_centres[:, 2])) - s / 2, 0.0
+    else:
+        floor, slack = layout.table_height, TABLE_OFFSET_BOUND
     reach = 3 * s + 0.01  # the walls' length along the assembly, with its widened spacing
     walls = [((ox - t, oy - t), (ox, oy + reach)), ((ox - t, oy - t), (ox + reach, oy))]
-    boxes = [((lx - margin, ly - margin, floor - margin), (hx + margin, hy + margin, floor + h + ASSEMBLY_TOP_MARGIN))
-             for (lx, ly), (hx, hy) in walls]
+    boxes = [((lx - margin, ly - margin, floor - slack - margin),
+              (hx + margin, hy + margin, floor + slack + h + ASSEMBLY_TOP_MARGIN)) for (lx, ly), (hx, hy) in walls]
     half = s / 2 + margin
     for c in placed_centres:
         boxes.append(((c[0] - half, c[1] - half, c[2] - half), (c[0] + half, c[1] + half, c[2] + s / 2 + ASSEMBLY_TOP_MARGIN)))

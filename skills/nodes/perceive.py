@@ -134,8 +134,9 @@ class Perceive(_Look):
         cell, letters = cell_of(self), self._letters()
         top = self._assembly_top()
         accepts = inspect.signature(cell.observer.observe).parameters
-        # Observers without the search inside the assembly's footprint (the test oracle) take the plain call.
-        if top is not None and "placed_centres" in accepts:
+        # Observers without the search inside the assembly's footprint (the test oracle) take the plain call. The
+        # footprint is searched even before the first placement: a piece mistaken for another may be set down there.
+        if "placed_centres" in accepts:
             return cell.observer.observe(views, letters, assembly_top=top, placed_centres=self._placed_centres())
         if top is not None and "assembly_top" in accepts:
             return cell.observer.observe(views, letters, assembly_top=top)
