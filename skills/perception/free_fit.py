@@ -117,6 +117,24 @@ def _distinct(scored: list, model: PieceModel, count: int, tolerance: float = np
     return kept
 
 
+def _best_shift(pose: np.ndarray, model: PieceModel, probe: np.ndarray, facing: np.ndarray,
+                observed: cKDTree) -> np.ndarray:
+    # The pose moved by the half-cube shift (along the piece's own axes) of the lowest two-way chamfer, all
+    # 27 shifts in one query each way: a shift s moves the probe by -s in the model frame.
+    steps = _SHIFTS * model.cube_size / 2
+    local = apply(invert(pose), probe)
+    to_model, _ = model.tree.query((local[None] - steps[:, None]).reshape(-1, 3), distance_upper_bound=0.02)
+    sample = facing[:: max(1, len(facing) // 100)]
+    moves = steps @ pose[:3, :3].T
+    to_points, _ = observed.query((sample[None] + (pose[:3, 3] + moves)[:, None]).reshape(-1, 3),
+                                  distance_upper_bound=0.02)
+    score = (np.minimum(to_model, 0.02).reshape(len(steps), -1).mean(axis=1)
+             + np.minimum(to_points, 0.02).reshape(len(steps), -1).mean(axis=1))
+    best = pose.copy()
+    best[:3, 3] += moves[int(np.argmin(score))]
+    return best
+
+
 def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Sequence[DepthView],
                     rng: np.random.Generator, max_points: int = 300) -> list[tuple[str, ModelFit]]:
     """Registered fits of every candidate letter in the orientations the segment's normals allow, a few
@@ -132,8 +150,9 @@ def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Se
     def chamfer(pose: np.ndarray, facing: np.ndarray) -> float:
         # Both ways: the points on the model, and the model faces the cameras should see on the points (one
         # way alone lets a piece hide most of itself behind the observed faces).
-        to_model, _ = model.tree.query(apply(invert(pose), probe))
-        to_points, _ = observed.query(facing[:: max(1, len(facing) // 100)] + pose[:3, 3])
+        # Distances are capped at 2 cm: the bounded query (inf beyond it) prunes the tree search.
+        to_model, _ = model.tree.query(apply(invert(pose), probe), distance_upper_bound=0.02)
+        to_points, _ = observed.query(facing[:: max(1, len(facing) // 100)] + pose[:3, 3], distance_upper_bound=0.02)
         return float(np.mean(np.minimum(to_model, 0.02)) + np.mean(np.minimum(to_points, 0.02)))
 
     out = []
@@ -150,10 +169,7 @@ def free_hypotheses(points: np.ndarray, models: dict[str, PieceModel], views: Se
         for _, pose, facing in _distinct(scored, model, _DISTINCT):
             # Translation settling can stop a lattice step off: try half-cube shifts along the piece's own
             # axes and register from the settled pose and from the best shift.
-            moved = [pose.copy() for _ in _SHIFTS]
-            for step, candidate in zip(_SHIFTS, moved, strict=True):
-                candidate[:3, 3] += pose[:3, :3] @ (step * model.cube_size / 2)
-            best = min(moved, key=lambda candidate: chamfer(candidate, facing))
+            best = _best_shift(pose, model, probe, facing, observed)
             starts.append(pose)
             if not np.allclose(best, pose):
                 starts.append(best)
