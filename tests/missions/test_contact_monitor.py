@@ -146,16 +146,22 @@ def test_gripped_and_carried_rules():
     assert carried_contacts(now, set(), set()) == set()
 
 
+def _settled_world(xml: str) -> SimpleNamespace:
+    """A MuJoCo model and its data after one forward pass (contacts computed), shaped like the sim's world."""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return SimpleNamespace(model=model, data=data)
+
+
 def test_contact_pairs_reads_mujocos_contact_arrays():
     xml = """<mujoco><worldbody><geom name="table" type="plane" size="1 1 0.1"/>
       <body name="piece_A" pos="0 0 0.0249"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
       <body name="other" pos="0.5 0 0.0249"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
       </worldbody></mujoco>"""
-    model = mujoco.MjModel.from_xml_string(xml)
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    pairs = contact_pairs(SimpleNamespace(model=model, data=data))
-    assert data.ncon >= 2  # the piece's and the other box's corners on the table
+    world = _settled_world(xml)
+    pairs = contact_pairs(world)
+    assert world.data.ncon >= 2  # the piece's and the other box's corners on the table
     assert pairs and set(pairs) == {("table", "piece_A")}
 
 
@@ -165,10 +171,7 @@ def test_side_contacts_reads_the_normals_stacked_is_not_side_on():
           <body name="piece_A" pos="0 0 0.0249"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
           <body name="piece_B" pos="{second}"><freejoint/><geom type="box" size="0.025 0.025 0.025"/></body>
           </worldbody></mujoco>"""
-        model = mujoco.MjModel.from_xml_string(xml)
-        data = mujoco.MjData(model)
-        mujoco.mj_forward(model, data)
-        return side_contacts(SimpleNamespace(model=model, data=data))
+        return side_contacts(_settled_world(xml))
 
     assert pieces_at("0 0 0.0748") == set()  # B resting on A
     assert pieces_at("0.0499 0 0.0249") == {("piece_A", "piece_B")}  # B beside A, touching side on
