@@ -277,12 +277,7 @@ def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapp
     if settings.figure == "cube":
         figure = CUBE
     elif settings.figure.endswith((".yaml", ".yml")):
-        figure_path = Path(settings.figure)
-        if not figure_path.is_absolute():
-            figure_path = Path(mission.path).parent / figure_path
-            if not figure_path.exists():
-                figure_path = Path(settings.figure)
-        figure = load_figure(figure_path)
+        figure = load_figure(mission_relative(mission, settings.figure))
     else:
         figure = named_figure(settings.figure)
     backend = make_sim(settings.seed, randomize=settings.randomize)
@@ -303,7 +298,8 @@ def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapp
     commands = CommandChannel([KeyboardCommands()]) if not settings.auto_start else CommandChannel()
     camera = LoggedCamera(backend.camera, backend.clock)
     cell = Cell(backend.arm, backend.gripper, camera, observer, commands, backend.layout,
-                policy_path=settings.checkpoint, guard=settings.guard, recovery=settings.recovery,
+                policy_path=None if settings.checkpoint is None else str(mission_relative(mission, settings.checkpoint)),
+                guard=settings.guard, recovery=settings.recovery,
                 auto_start=settings.auto_start)
     if settings.chooser == "exact":
         for node in mission.tree:
@@ -318,6 +314,14 @@ def build_run(mission_path: str | Path, seed: int | None = None, overrides: Mapp
     run.fault_injector = faulty
     run.camera = camera
     return run
+
+
+def mission_relative(mission: Mission, value: str) -> Path:
+    """A file the mission names: relative to the mission file when it exists there, else as given (the cwd)."""
+    path = Path(value)
+    if not path.is_absolute() and (Path(mission.path).parent / path).exists():
+        return Path(mission.path).parent / path
+    return path
 
 
 def _always_failure() -> Status:

@@ -17,3 +17,15 @@ def test_an_infeasible_target_ends_with_a_sequence_failure_not_a_hang():
     assert not report.success and report.stopped_by == "finished"
     assert report.failures["sequence"] >= 1
     assert report.remedies[-1][2] == "give_up"
+
+
+def test_the_cube_mission_runs_the_robot_checkpoint_named_relative_to_its_file():
+    from pathlib import Path
+
+    from trees.wiring import build_run
+
+    run = build_run("trees/missions/assemble_cube.yaml", seed=0)
+    path = Path(run.cell.policy_path)
+    assert path.name == "dqn_agent_robot.pt" and path.exists()
+    assert run.cell.placement_policy() is not None
+    run.backend.close()

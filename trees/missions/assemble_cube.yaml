@@ -17,6 +17,10 @@ world:
   figure: cube
 policy:
   chooser: dqn
+  # The session-3 DQN (RL after DQfD pre-training): among the robot's feasible placements it ranks the
+  # alternatives to its first choice well; the exhaustive-imitation default (dqn_agent.pt, exact on the MDP) does
+  # not, and lowered this mission from 16/16 to 14/16 on trial seeds 10000-10015 (learned_policy/README.md).
+  checkpoint: ../../learned_policy/checkpoints/dqn_agent_robot.pt
 log:
   path: runs/assemble_cube_seed{seed}.mcap
   camera_hz: 0.0
