@@ -50,6 +50,7 @@ class _ContactNames:
 
     names: np.ndarray  # object array: body name, or the geom name for geoms of the world body
     relevant: np.ndarray  # bool: robot, finger or piece geoms
+    piece: np.ndarray  # bool: piece geoms
 
 
 _NAMES_CACHE: dict[int, tuple[Any, _ContactNames]] = {}
@@ -60,13 +61,14 @@ def _contact_names(model: Any) -> _ContactNames:
     cached = _NAMES_CACHE.get(id(model))
     if cached is not None and cached[0] is model:
         return cached[1]
-    names, relevant = [], []
+    names, relevant, piece = [], [], []
     for g in range(model.ngeom):
         body = int(model.geom_bodyid[g])
         name = model.body(body).name if body != 0 else (model.geom(g).name or "world")
         names.append(name)
-        relevant.append(name in ROBOT_BODIES or name in FINGER_BODIES or name.startswith("piece_"))
-    table = _ContactNames(np.array(names, dtype=object), np.array(relevant, dtype=bool))
+        piece.append(name.startswith("piece_"))
+        relevant.append(name in ROBOT_BODIES or name in FINGER_BODIES or piece[-1])
+    table = _ContactNames(np.array(names, dtype=object), np.array(relevant, dtype=bool), np.array(piece, dtype=bool))
     _NAMES_CACHE[id(model)] = (model, table)
     return table
 
@@ -93,14 +95,13 @@ def side_contacts(sim_world: Any) -> set[tuple[str, str]]:
         return set()
     table = _contact_names(m)
     g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
-    names1, names2 = table.names[g1], table.names[g2]
-    pieces = np.array([a.startswith("piece_") and b.startswith("piece_") and a != b
-                       for a, b in zip(names1.tolist(), names2.tolist(), strict=True)], dtype=bool)
-    if not pieces.any():
+    # Two geoms of different pieces, touching side on (the name table, vectorised: no per-contact Python).
+    keep = (table.piece[g1] & table.piece[g2] & (table.names[g1] != table.names[g2])
+            & (np.abs(d.contact.frame[:n, 2]) < VERTICAL_NORMAL_Z))
+    if not keep.any():
         return set()
-    vertical = np.abs(d.contact.frame[:n, 2]) >= VERTICAL_NORMAL_Z
-    keep = pieces & ~vertical
-    return {tuple(sorted((a, b))) for a, b in zip(names1[keep].tolist(), names2[keep].tolist(), strict=True)}
+    return {tuple(sorted((a, b))) for a, b in zip(table.names[g1[keep]].tolist(), table.names[g2[keep]].tolist(),
+                                                  strict=True)}
 
 
 def count_new_contacts(safety: SafetyCounters, sim_world: Any, grasp_target: str | None) -> None:
