@@ -49,6 +49,7 @@ class FaultInjector:
         self._pending: list[tuple[float, FaultSpec]] = []  # event seen, delay running
         self._active: list[ActiveFault] = []
         self._counts: dict[str, int] = {}
+        self._counts_after: dict[int, int] = {}  # id(spec) -> occurrences of its event since its `after` event
         self._actions: dict[str, Any] = {}  # fault kind -> callable(spec) -> detail, set by the wrappers
         for spec in plan.entries:
             if spec.fault == "knocked_piece" and world is None:
@@ -64,11 +65,20 @@ class FaultInjector:
 
     def notify(self, event: str) -> None:
         """A driver event happened: count it, and fire or schedule the entries it triggers."""
+        seen_before = dict(self._counts)
         self._counts[event] = self._counts.get(event, 0) + 1
         now = self.clock.now()
         for spec in list(self._waiting):
             trigger = spec.when
-            if trigger.event == event and self._counts[event] == trigger.count:
+            if trigger.event != event:
+                continue
+            if trigger.after is None:
+                count = self._counts[event]
+            elif seen_before.get(trigger.after, 0) >= 1:
+                count = self._counts_after[id(spec)] = self._counts_after.get(id(spec), 0) + 1
+            else:
+                continue
+            if count == trigger.count:
                 self._waiting.remove(spec)
                 self._pending.append((now + trigger.delay, spec))
         self.poll()

@@ -5,6 +5,9 @@
 - an event name, or `{event: NAME, count: n, delay: d}`: the n-th occurrence (default 1) of a driver event,
   d seconds later (default 0). Events: grip, open, move_joint, move_line, capture, detect, and transport
   (an arm motion command while the gripper holds an object; count 1 is the lift right after the grasp).
+  `after: EVENT` counts only the occurrences after the first EVENT (e.g. `{event: move_joint, count: 3, after:
+  grip}`: the third joint move once the first grip was made, so the fault lands in the build and not in the
+  opening calibration, which makes 12-16 joint moves and captures).
 `params` are per fault (see FAULT_KINDS); every entry fires once.
 """
 
@@ -44,12 +47,14 @@ class Trigger:
     event: str | None = None
     count: int = 1
     delay: float = 0.0
+    after: str | None = None  # count `event` only after the first occurrence of this event
 
     def describe(self) -> str:
         """Human-readable form for logs."""
         if self.at is not None:
             return f"at t={self.at:g} s"
-        return f"{self.event} #{self.count}" + (f" +{self.delay:g} s" if self.delay else "")
+        return (f"{self.event} #{self.count}" + (f" after {self.after}" if self.after else "")
+                + (f" +{self.delay:g} s" if self.delay else ""))
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,9 +80,9 @@ def _parse_when(raw: Any, where: str) -> Trigger:
         raw = {"event": raw}
     if not isinstance(raw, Mapping):
         raise FaultPlanError(f"{where}: 'when' must be a time, an event name or a mapping, got {raw!r}")
-    unknown = set(raw) - {"at", "event", "count", "delay"}
+    unknown = set(raw) - {"at", "event", "count", "delay", "after"}
     if unknown:
-        raise FaultPlanError(f"{where}: unknown 'when' keys {sorted(unknown)}; expected at, event, count, delay")
+        raise FaultPlanError(f"{where}: unknown 'when' keys {sorted(unknown)}; expected at, event, count, delay, after")
     if ("at" in raw) == ("event" in raw):
         raise FaultPlanError(f"{where}: 'when' needs exactly one of 'at' (seconds) or 'event' ({', '.join(EVENTS)})")
     if "at" in raw:
@@ -93,7 +98,10 @@ def _parse_when(raw: Any, where: str) -> Trigger:
     delay = raw.get("delay", 0.0)
     if not isinstance(delay, int | float) or isinstance(delay, bool) or delay < 0:
         raise FaultPlanError(f"{where}: 'delay' must be a number of seconds >= 0, got {delay!r}")
-    return Trigger(event=event, count=count, delay=float(delay))
+    after = raw.get("after")
+    if after is not None and after not in EVENTS:
+        raise FaultPlanError(f"{where}: unknown 'after' event {after!r}; expected one of {', '.join(EVENTS)}")
+    return Trigger(event=event, count=count, delay=float(delay), after=after)
 
 
 def parse_entry(raw: Any, where: str = "fault") -> FaultSpec:

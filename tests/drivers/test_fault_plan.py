@@ -49,12 +49,34 @@ def test_every_fault_kind_of_the_issue_exists():
     ({"when": 1.0, "fault": "grasp_slip", "params": {"strength": 3}}, "no parameters ['strength']"),
     ({"when": 1.0, "fault": "grasp_slip", "colour": 3}, "unknown keys ['colour']"),
     ("grasp_slip", "expected a mapping"),
+    ({"when": {"event": "move_joint", "after": "lunch"}, "fault": "ik_error"}, "unknown 'after' event 'lunch'"),
 ])
 def test_bad_entries_say_which_entry_and_what_was_expected(entry, message):
     with pytest.raises(FaultPlanError) as err:
         FaultPlan.from_config([{"when": 0.0, "fault": "operator_stop"}, entry], source="m.yaml")
     assert str(err.value).startswith("m.yaml[1]: ")
     assert message in str(err.value)
+
+
+def test_after_counts_the_event_only_once_the_other_event_has_happened():
+    # Calibration makes 12-16 joint moves and captures before the first grip: a fault meant for the build
+    # counts from the first grip on.
+    from drivers.clock import SimClock
+    from drivers.faults import FaultInjector
+
+    plan = FaultPlan.from_config([{"when": {"event": "move_joint", "count": 2, "after": "grip"}, "fault": "ik_error"}])
+    assert plan.entries[0].when == Trigger(event="move_joint", count=2, after="grip")
+    assert plan.entries[0].when.describe() == "move_joint #2 after grip"
+    injector = FaultInjector(plan, SimClock())
+    for _ in range(14):
+        injector.notify("move_joint")
+    assert injector.fired == []
+    injector.notify("grip")
+    injector.notify("move_joint")
+    assert injector.fired == []
+    injector.notify("move_joint")
+    assert [e.fault for e in injector.fired] == ["ik_error"]
+    assert "move_joint #2 after grip" in injector.fired[0].detail
 
 
 def test_faults_section_must_be_a_list():
