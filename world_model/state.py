@@ -33,11 +33,15 @@ class PieceLocation(enum.Enum):
 
 @dataclass(frozen=True, slots=True)
 class PlacedPiece:
-    """A piece the assembly holds: its letter, the figure cells it fills, and when it was placed (s)."""
+    """A piece the assembly holds: its letter, the figure cells it fills, when it was placed (s), how far (m, in
+    the table plane) it was set down off its centred place to keep clear of its neighbours, and how far off
+    that Verify measured it (the mean over its cubes)."""
 
     letter: str
     cells: tuple[Cell, ...]
     time: float
+    shift: tuple[float, float] = (0.0, 0.0)
+    measured_offset: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass
@@ -200,6 +204,8 @@ class GraspPlan:
     result_centres: np.ndarray | None = None  # a flip's planned cube centres on the stand (dead reckoning)
     support_z: float | None = None  # m: height of what the piece rested on at the pick (table or stand top)
     flips_left: int = 0  # flips still planned after this one before the insertion
+    place_shift: tuple[float, float] = (0.0, 0.0)  # m: an insertion's offset off the centred place (clearance)
+    slow_from_z: float | None = None  # m: TCP height below which an insertion descends at the slow speed
 
 
 @dataclass(frozen=True, slots=True)

@@ -193,6 +193,110 @@ def assembly_point(layout: CellLayout, cell: np.ndarray, table_z: float | None =
     return corner + pitch * (np.asarray(cell, dtype=float) + 0.5)
 
 
+CLEARANCE_MARGIN = PLACE_GAP  # m: the face gap a placement keeps to each placed neighbour when it can
+MAX_CELL_ERROR = 0.003  # m: farthest a shifted piece's planned cube centre may sit from its cell (Verify takes 6)
+
+
+def planned_centres(layout: CellLayout, cells: Iterable[Cell], table_z: float | None = None,
+                    shift: Iterable[float] = (0.0, 0.0)) -> np.ndarray:
+    """Where a rigid piece's nominal cubes go when set down centred on its figure cells (their centroid on the
+    cells' centroid) and moved `shift` (m, in the table plane): one row per cell, in the given order."""
+    cells = np.asarray(list(cells), dtype=float).reshape(-1, 3)
+    points = np.array([assembly_point(layout, c, table_z) for c in cells])
+    centres = points.mean(axis=0) + layout.cube_size * (cells - cells.mean(axis=0))
+    centres[:, 2] = points[:, 2]
+    centres[:, :2] += np.asarray(list(shift), dtype=float)
+    return centres
+
+
+def clearance_shift(layout: CellLayout, target: Iterable[Cell],
+                    placed: Iterable[tuple[Iterable[Cell], Iterable[float]]],
+                    table_z: float | None = None) -> np.ndarray:
+    """The in-plane shift (m) of a centred placement that keeps its face gaps to the placed pieces (given as
+    (cells, their own shift)) and to the fixture at CLEARANCE_MARGIN where it can, else balances the gaps on both
+    sides; no planned cube moves more than MAX_CELL_ERROR off its cell.
+
+    A rigid piece centred on cells PLACE_GAP wider apart than its cubes leaves 0-0.7 mm to a neighbour in a
+    third of the placements (the gap is PLACE_GAP times the difference of the two centroids), less than the
+    0.5-1.5 mm a pick is off; over the 240 cube solutions in random build orders, this shift leaves <= 1 mm in
+    5 % (benchmarks/placement_gaps.py)."""
+    target = [tuple(int(v) for v in c) for c in target]
+    s = layout.cube_size
+    mine = planned_centres(layout, target, table_z)
+    cells_error = mine - np.array([assembly_point(layout, c, table_z) for c in target])
+    owner: dict[Cell, np.ndarray] = {}
+    for cells, shift in placed:
+        cells = [tuple(int(v) for v in c) for c in cells]
+        for c, centre in zip(cells, planned_centres(layout, cells, table_z, shift), strict=True):
+            owner[c] = centre
+    fixture_face = np.asarray(layout.assembly_origin[:2], dtype=float)
+    out = np.zeros(2)
+    for k in (0, 1):
+        low, high = [], []  # the shift must be >= each low bound, <= each high bound, for a zero gap
+        for c, centre in zip(target, mine, strict=True):
+            for sign in (-1, 1):
+                n = list(c)
+                n[k] += sign
+                other = owner.get(tuple(n))
+                if other is not None:
+                    gap = sign * (other[k] - centre[k]) - s
+                    (high if sign > 0 else low).append(gap if sign > 0 else -gap)
+            if c[2] == 0 and c[k] == 0 and layout.fixture_height > 0:
+                low.append(-(centre[k] - s / 2 - fixture_face[k]))
+        lo, hi = max(low, default=-math.inf), min(high, default=math.inf)
+        if lo + CLEARANCE_MARGIN <= hi - CLEARANCE_MARGIN:
+            shift = min(max(0.0, lo + CLEARANCE_MARGIN), hi - CLEARANCE_MARGIN)
+        elif low and high:
+            shift = (lo + hi) / 2
+        else:
+            shift = lo + CLEARANCE_MARGIN if low else hi - CLEARANCE_MARGIN
+        bound_low = float(np.max(-MAX_CELL_ERROR - cells_error[:, k]))
+        bound_high = float(np.min(MAX_CELL_ERROR - cells_error[:, k]))
+        out[k] = min(max(shift, bound_low), bound_high) if bound_low <= bound_high else 0.0
+    return out
+
+
+def measured_offset(layout: CellLayout, cells: Iterable[Cell], shift: Iterable[float], measured: np.ndarray,
+                    table_z: float | None = None, within: float = 0.006) -> tuple[float, float] | None:
+    """The mean in-plane offset (m) of a placed piece's measured cube centres from its planned ones (each planned
+    cube paired with the nearest measured one), or None when some planned cube has no measured one `within`.
+    A mean over the cubes: one cube's fit is off by ~0.5 mm, the piece as a whole by less."""
+    planned = planned_centres(layout, cells, table_z, shift)
+    measured = np.asarray(measured, dtype=float).reshape(-1, 3)
+    if len(measured) == 0:
+        return None
+    distance = np.linalg.norm(planned[:, None, :] - measured[None, :, :], axis=2)
+    if float(distance.min(axis=1).max()) > within:
+        return None
+    offset = (measured[distance.argmin(axis=1)] - planned)[:, :2].mean(axis=0)
+    return float(offset[0]), float(offset[1])
+
+
+def neighbour_shifts(placed: Iterable) -> list[tuple[tuple[Cell, ...], tuple[float, float]]]:
+    """(cells, where they are off the centred place) of placed pieces for `clearance_shift`: the shift they were
+    set down with plus the offset Verify measured."""
+    return [(p.cells, (p.shift[0] + p.measured_offset[0], p.shift[1] + p.measured_offset[1])) for p in placed]
+
+
+SLOW_ABOVE_NEIGHBOURS = 0.005  # m: a carried piece's bottom passes this high over its placed neighbours' tops
+
+
+def slow_descent_start(layout: CellLayout, target: Iterable[Cell], occupied: Iterable[Cell], place_z: float,
+                       table_z: float | None = None) -> float | None:
+    """The TCP height (m) from which an insertion must descend slowly: where the carried piece's bottom is
+    SLOW_ABOVE_NEIGHBOURS above the highest placed cube beside its cells (None when no placed cube is beside
+    them); `place_z` is the TCP's height with the piece on its seat. A piece that passes a taller neighbour at
+    transport speed and catches its edge is pushed 2-4 mm in the grip (cube seed 10000's B)."""
+    target = [tuple(int(v) for v in c) for c in target]
+    s = layout.cube_size
+    tops = [assembly_point(layout, n, table_z)[2] + s / 2 for n in occupied
+            if any(max(abs(n[0] - c[0]), abs(n[1] - c[1])) <= 1 for c in target)]
+    if not tops:
+        return None
+    seat_bottom = min(assembly_point(layout, c, table_z)[2] for c in target) - s / 2
+    return float(place_z + max(tops) + SLOW_ABOVE_NEIGHBOURS - seat_bottom)
+
+
 def centring_offset(layout: CellLayout, cube_size: float, target: Iterable[Cell],
                     grasp_cell: np.ndarray) -> np.ndarray:
     """The in-plane shift (m) of the grasp point that centres a rigid piece's cubes on its planned cells.
@@ -257,10 +361,12 @@ def has_transfer(grid: RestingGrid, target_cells: Iterable[Cell], occupied: froz
 
 
 def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: frozenset[Cell],
-                   layout: CellLayout, table_z: float | None = None) -> list[Transfer]:
+                   layout: CellLayout, table_z: float | None = None,
+                   shift: Iterable[float] = (0.0, 0.0)) -> list[Transfer]:
     """Every top-down transfer of a resting piece onto `target_cells` of the figure (best grasp first); empty
     when the placement needs a rotation a top-down grasp cannot give, or no grasp leaves the fingers room.
-    `table_z` is the height of the table the assembly stands on (default: what the piece rests on)."""
+    `table_z` is the height of the table the assembly stands on (default: what the piece rests on); `shift`
+    (m, in the table plane) moves the place off the centred one (`clearance_shift`)."""
     target = tuple(sorted(tuple(int(v) for v in c) for c in target_cells))
     found = _matching_runs(grid, target, occupied, layout)
     if found is None:
@@ -275,7 +381,7 @@ def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: fr
         # The assembly stands on the same table the piece rests on, wherever that table really is.
         floor = grid.origin[2] - grid.cube_size / 2 if table_z is None else table_z
         place_pos = assembly_point(layout, target_centre, floor) + [0.0, 0.0, run.lift]
-        place_pos[:2] += centring_offset(layout, grid.cube_size, target, target_centre)
+        place_pos[:2] += centring_offset(layout, grid.cube_size, target, target_centre) + np.asarray(list(shift))
         place_yaw = pick_yaw - grid.yaw + k * math.pi / 2
         out.append(Transfer(top_down_pose(pick_pos, pick_yaw), top_down_pose(place_pos, place_yaw), run.width, run))
     return out

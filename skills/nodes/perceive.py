@@ -4,6 +4,7 @@ check the placed piece) and CalibrateHandEye (install the camera extrinsics)."""
 from __future__ import annotations
 
 import inspect
+from dataclasses import replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -20,7 +21,7 @@ from skills.nodes.base import (
     cell_of,
     report,
 )
-from skills.nodes.geometry import assembly_point
+from skills.nodes.geometry import assembly_point, measured_offset
 from skills.nodes.look import camera_mounting, capture_view, update_estimates, view_tcp
 from skills.nodes.steps import Step, StepFailure, StepRunner
 from trees.engine import Param, Port, StatefulAction, Status, register_node
@@ -322,6 +323,10 @@ class Verify(_Look):
         else:
             got = np.asarray(obs.cube_centres)
             error = float(np.max(np.min(np.linalg.norm(expected[:, None] - got[None], axis=2), axis=1)))
+            offset = measured_offset(cell.layout, last.cells, last.shift, got, table_z)
+            if offset is not None:
+                # The next insertions keep clear of where the piece is, not of where it was planned.
+                assembly.placed[-1] = replace(last, measured_offset=offset)
             if error > self.params["tolerance"]:
                 off.append((error, last.letter, f"piece {last.letter} is {1000 * error:.1f} mm off its cells"))
         if not off:

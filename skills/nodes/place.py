@@ -13,7 +13,13 @@ from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, PIECES_IO, PLAN_IO
 from skills.nodes.choose import RESTING, table_grids
 from skills.nodes.flip_plan import FlipScene, pick_is_clear, plan_flip
 from skills.nodes.flips import on_stand, transfer_chains
-from skills.nodes.geometry import assembly_point, plan_transfers
+from skills.nodes.geometry import (
+    assembly_point,
+    clearance_shift,
+    neighbour_shifts,
+    plan_transfers,
+    slow_descent_start,
+)
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal
 from skills.nodes.transfer_check import TransferMotion, check_transfer
 from trees.engine import Condition, Param, Port, StatefulAction, Status, SyncAction, register_node
@@ -88,7 +94,8 @@ class PlanGrasp(SyncAction):
         chains = transfer_chains(grid.cells, choice.cells, assembly.occupied, cell.layout)
         if chains and chains[0]:
             return self._plan_flip(cell, plan, grid, chains, table_z)
-        transfers = plan_transfers(grid, choice.cells, assembly.occupied, cell.layout, table_z=table_z)
+        shift = clearance_shift(cell.layout, choice.cells, neighbour_shifts(assembly.placed), table_z)
+        transfers = plan_transfers(grid, choice.cells, assembly.occupied, cell.layout, table_z=table_z, shift=shift)
         if not transfers:
             plan.rejected.add((choice.letter, choice.cells))
             report(self, "not_graspable", f"no top-down grasp moves {choice.letter} onto {list(choice.cells)}",
@@ -128,8 +135,11 @@ class PlanGrasp(SyncAction):
                 if not found.free:
                     code, why = "collision", f"{choice.letter}'s transfer: {found.phase}: {found.contact}"
                     continue
+                slow_from = slow_descent_start(cell.layout, choice.cells, assembly.occupied, float(place[2, 3]),
+                                               table_z)
                 plan.grasp = GraspPlan(choice.letter, pick, place, transfer.width, q_pick, q_place,
-                                       pick_clear_z=pick_high, support_z=support_z)
+                                       pick_clear_z=pick_high, support_z=support_z,
+                                       place_shift=(float(shift[0]), float(shift[1])), slow_from_z=slow_from)
                 return SUCCESS
         plan.rejected.add((choice.letter, choice.cells))
         report(self, code, why, choice.letter)
@@ -219,6 +229,9 @@ def transfer_steps(grasp: GraspPlan, cell) -> list[Step]:
     release[2, 3] += m.release_clearance
     near = release.copy()
     near[2, 3] += 0.012
+    if grasp.slow_from_z is not None:
+        # Slow from above the tallest neighbour, never above the transport height the lower starts from.
+        near[2, 3] = min(max(near[2, 3], grasp.slow_from_z), high - 0.01)
     return [
         *pick_steps,
         Step("transport", "joint", joints=grasp.place_joints, held=True),
@@ -283,7 +296,7 @@ class Place(StatefulAction):
             estimate.location = PieceLocation.ON_STAND
             estimate.last_seen = self.clock.now()
             return SUCCESS
-        assembly.placed.append(PlacedPiece(letter, plan.placement.cells, self.clock.now()))
+        assembly.placed.append(PlacedPiece(letter, plan.placement.cells, self.clock.now(), plan.grasp.place_shift))
         pieces.set_location(letter, PieceLocation.PLACED)
         return SUCCESS
 
