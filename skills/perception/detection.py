@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
+import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -176,6 +177,10 @@ def detect_pieces(
     """
     settings = settings or DetectionSettings()
     rng = np.random.default_rng(seed)
+    # cv2.kmeans (the colour splits) draws its k-means++ centres from OpenCV's global RNG: seeded per call, a
+    # detection depends on its views and seed only, not on how many splits earlier calls made (trial seed 10090:
+    # the same five views missed the T on the stand in one call and found it in the next).
+    cv2.setRNGSeed(seed)
     models = all_piece_models(settings.cube_size)
     if letters is not None:
         models = {k: v for k, v in models.items() if k in set(letters)}
@@ -238,7 +243,50 @@ def detect_pieces(
         # What is left may be a piece on an edge or leaning: no vertical cube axis for the column grid.
         tilted, unexplained = _explain_tilted(unexplained, leftover, views, settings, rng)
         detections += tilted
+        leftover = {k: m for k, m in leftover.items() if k not in {d.letter for d in tilted}}
+        if leftover and len(unexplained) > 1:
+            fitted, unexplained = _explain_tilted_fragments(unexplained, leftover, views, settings, rng)
+            detections += fitted
     return SceneDetections(detections, plane, unexplained)
+
+
+def _explain_tilted_fragments(
+    segments: list[Segment], models: dict[str, PieceModel], views: Sequence[DepthView], settings: DetectionSettings,
+    rng: np.random.Generator, max_gap: float = 0.025,
+) -> tuple[list[Detection], list[Segment]]:
+    # Unexplained neighbours fitted together in any orientation: a piece on its side on the stand came apart
+    # into its upright cube and its lying cubes (trial seed 10016: L, "not seen"), and the column grid of their
+    # union failed. Returns the detections and the segments still unexplained.
+    grouped = [group for group in _neighbour_groups(segments, max_gap) if len(group) > 1]
+    if not grouped:
+        return [], segments
+    unions = [Segment(np.concatenate([segments[i].points for i in group]),
+                      None if any(segments[i].colors is None for i in group)
+                      else np.concatenate([segments[i].colors for i in group])) for group in grouped]
+    fitted, left = _explain_tilted(unions, models, views, settings, rng)
+    explained = {i for union, group in zip(unions, grouped, strict=True)
+                 if not any(union is other for other in left) for i in group}
+    return fitted, [segment for i, segment in enumerate(segments) if i not in explained]
+
+
+def _neighbour_groups(segments: list[Segment], max_gap: float) -> list[list[int]]:
+    # Indices of segments linked by chains of neighbours closer than `max_gap`, one list per group.
+    group = list(range(len(segments)))
+
+    def root(i: int) -> int:
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    trees = [cKDTree(segment.points) for segment in segments]
+    for i in range(len(segments)):
+        for j in range(i + 1, len(segments)):
+            if trees[i].query(segments[j].points, distance_upper_bound=max_gap)[0].min() <= max_gap:
+                group[root(j)] = root(i)
+    out: dict[int, list[int]] = {}
+    for i in range(len(segments)):
+        out.setdefault(root(i), []).append(i)
+    return list(out.values())
 
 
 def _explain_tilted(
@@ -248,6 +296,8 @@ def _explain_tilted(
     # Fit the letters still free to each segment in any orientation (free_fit), with the stricter bar of
     # DetectionSettings.min_free_*; each letter to at most one segment. Returns the detections and the
     # segments still unexplained.
+    strict = replace(settings, min_inlier_fraction=settings.min_free_inlier_fraction,
+                     min_coverage=settings.min_free_coverage)
     entries = []
     for segment in segments:
         candidates = []
@@ -255,11 +305,11 @@ def _explain_tilted(
             for letter, fit in free_hypotheses(segment.points, models, views, rng, settings.max_fit_points):
                 hypothesis = Hypothesis(letter, -1, fit.pose, 0, 0)
                 candidates.append(_Candidate(hypothesis, fit, _coverage(models[letter], fit.pose, views)))
-            strict = replace(settings, min_inlier_fraction=settings.min_free_inlier_fraction,
-                             min_coverage=settings.min_free_coverage)
             candidates = sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
         entries.append((segment, candidates))
-    chosen = _assign_letters(entries, settings)
+    # The free bar, not the grid's: assigning with the grid's 75 % coverage dropped free fits between 70 and 75 %
+    # (trial seed 10090: T upright on the stand, 90 % inliers, 74.7 % coverage, 0.6 mm off, "not seen").
+    chosen = _assign_letters(entries, strict)
     detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
     return detections, [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
 

@@ -186,3 +186,55 @@ def test_a_blank_view_is_no_data_not_a_crash():
                       D435I.intrinsics, pose)
     with pytest.raises(RuntimeError, match="blank or blocked"):
         detect_pieces([blank])
+
+
+def test_detection_depends_on_its_views_and_seed_not_on_opencvs_global_rng(monkeypatch):
+    # cv2.kmeans (the colour splits) draws from OpenCV's global RNG: trial seed 10090's five views missed the
+    # T on the stand in one call and found it in the next. The same views and seed must give the same splits.
+    import cv2
+
+    s = DEFAULT_LAYOUT.cube_size
+    x, y = 0.25, 0.30
+    pieces = [PlacedPiece("L", resting_pose("L", 0, 0.0, (x, y)), PALETTE["L"]),
+              PlacedPiece("T", resting_pose("T", 0, 0.0, (x, y + 2 * s + 0.0002)), PALETTE["T"])]
+    views = render_views(pieces, 3, count=3, centre=np.array([x + s, y + 1.5 * s, 0.0]))
+    labels: list[list[np.ndarray]] = []
+    kmeans = cv2.kmeans
+
+    def recording_kmeans(*args, **kwargs):
+        # What the k-means++ initialisation would draw from the global RNG here (the draw advances it alike in
+        # both calls), and the labels.
+        draw = np.zeros(4)
+        cv2.randu(draw, 0.0, 1.0)
+        result = kmeans(*args, **kwargs)
+        labels[-1].append(np.concatenate([draw, result[1].ravel()]))
+        return result
+
+    monkeypatch.setattr(cv2, "kmeans", recording_kmeans)
+    poses = []
+    for global_seed in (1, 987654):
+        cv2.setRNGSeed(global_seed)
+        labels.append([])
+        poses.append({d.letter: d.pose for d in detection.detect_pieces(views, seed=4).detections})
+    assert labels[0], "the scene must need a colour split"
+    assert len(labels[0]) == len(labels[1])
+    assert all(np.array_equal(a, b) for a, b in zip(*labels, strict=True))
+    assert poses[0].keys() == poses[1].keys() and all(np.array_equal(poses[0][k], poses[1][k]) for k in poses[0])
+
+
+def test_free_fits_are_assigned_with_the_free_coverage_bar(monkeypatch):
+    # A piece fitted in any orientation is accepted at 85 % inliers and 70 % coverage; assigning its letter
+    # with the column grid's 75 % dropped trial seed 10090's upright T (90 % / 74.7 %, 0.6 mm off).
+    settings = detection.DetectionSettings()
+    assert settings.min_free_coverage < 0.72 < settings.min_coverage
+    model = piece_model("T")
+    pose = np.eye(4)
+    fit = detection.ModelFit(pose, np.eye(6) * 1e-8, 0.001, 0.9, 300)
+    monkeypatch.setattr(detection, "free_hypotheses", lambda *args, **kwargs: [("T", fit)])
+    monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.72)
+    segment = detection.Segment(model.surface[:200] + [0.3, -0.3, 0.12], None)
+    found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0))
+    assert [d.letter for d in found] == ["T"] and left == []
+    monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.69)
+    found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0))
+    assert found == [] and len(left) == 1

@@ -69,3 +69,22 @@ def test_a_piece_standing_tall_on_the_stand_is_seen_from_the_side_and_identified
     worst = np.max(np.min(np.linalg.norm(estimate.cube_centres[:, None] - believed.T[None], axis=2), axis=1))
     assert worst < 0.004
     assert run.world.pieces.estimates["Z"].location is PieceLocation.ON_TABLE
+
+
+def _worst_cube_error(estimate, believed: np.ndarray) -> float:
+    return float(np.max(np.min(np.linalg.norm(estimate.cube_centres[:, None] - believed.T[None], axis=2), axis=1)))
+
+
+def test_a_piece_on_its_side_on_the_stand_that_comes_apart_into_two_segments_is_found():
+    # Trial seed 10016: L flipped onto its side on the stand (its long bar lying along x, the short arm
+    # upright), overhanging the stand's edge. The upright cube and the lying cubes were two segments, neither
+    # an L, and the column grid of their union failed: "pieces L not seen", and the next piece took L's cells.
+    letter = "L"
+    on_side = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # model y up
+    run, _, believed = _run_with_piece_on_stand(letter, on_side)
+    report = execute(run)
+    assert report.success, report.summary()
+    estimate = run.world.pieces.estimates[letter]
+    assert estimate.location is PieceLocation.ON_STAND
+    assert _worst_cube_error(estimate, believed) < 0.004
+
