@@ -46,6 +46,7 @@ from world_model.state import OperatorCommand, PieceLocation, set_down, take_out
 
 TAKE_OUT_GRIP_STEP = 3  # index of the grip among take_out_steps: a failure before it leaves the piece in place
 MAX_BACKTRACKS = 2  # dead ends undone per run by taking the last placed piece out again
+MAX_SET_DOWNS = 3  # set-downs of a held piece started by one Recover (each cut short by a stop is started again)
 
 
 def backtracks_so_far(remedies) -> int:
@@ -138,7 +139,10 @@ class Recover(StatefulAction):
         self.taking_out: tuple | None = None
         self.resume_at = self.clock.now() + (self.params["stop_wait"] if self.remedy is Remedy.WAIT_AND_RETRY else 0.0)
         holding = cell.gripper.object_detected()
+        self.set_downs = 0
+        self.interrupted = False  # a set-down or release was cut short by an operator stop
         if holding and self.remedy is not Remedy.WAIT_AND_RETRY:
+            self.set_downs = 1
             self.runner = StepRunner(cell, self._set_down_steps(cell), self.clock.now())
         elif failure.category is FailureCategory.GRASP and failure.kind == "miss":
             self.runner = StepRunner(cell, self._release_steps(cell), self.clock.now())
@@ -294,6 +298,11 @@ class Recover(StatefulAction):
             # The grasp's height above what the piece rested on (the stand's top for a pick from the stand).
             support = plan.grasp.support_z if plan.grasp.support_z is not None else cell.layout.table_height
             grasp_height = cell.layout.table_height + plan.grasp.pick_tcp[2, 3] - support
+            if plan.grasp.kind == "flip":
+                # The tool may have been tilted (a flip cut short): the piece can pivot about the closing axis
+                # and hang lower than it was gripped, so it is released a cube higher (place_one stopped mid-tilt:
+                # V pressed into the table, the fingers touched it and the set-down did not settle).
+                grasp_height += cell.layout.cube_size
         known = [e.cube_centres[:, :2] for e in pieces.estimates.values() if e.location is PieceLocation.ON_TABLE]
         occupied = np.concatenate(known) if known else np.zeros((0, 2))
         x, y = free_spot(cell.layout.staging, occupied, margin=0.05)
@@ -317,6 +326,7 @@ class Recover(StatefulAction):
                 return RUNNING
             plan.trajectory_length += self.runner.tcp_travel
             self._failed_index = self.runner.index
+            failed_step = self.runner.current.name if self.runner.current is not None else ""
             self.runner = None
             if self.taking_out is not None:
                 self._take_out_ended(outcome)
@@ -324,13 +334,18 @@ class Recover(StatefulAction):
                     return RUNNING
             elif isinstance(outcome, StepFailure):
                 if outcome.code == "operator_stop" and self.clock.now() - self.resume_at < 30.0:
-                    # Still stopped: wait a little longer and set the piece down then.
+                    # Still stopped: wait a little longer and make the gripper safe then.
                     self.resume_at = self.clock.now() + self.params["stop_wait"]
+                    self.interrupted = True
                     return RUNNING
                 if not self.gripper_retried:
                     # One more try from where the arm stopped (a transient driver fault must not end the run).
+                    # A set-down blocked on its way down has put the piece on the table early (it slid in the
+                    # grip, e.g. stopped mid-tilt): open where it is instead of pressing it down again.
                     self.gripper_retried = True
-                    steps = self._set_down_steps(cell) if cell.gripper.object_detected() else self._release_steps(cell)
+                    holding = cell.gripper.object_detected()
+                    steps = self._set_down_steps(cell) if holding and failed_step != "set_down" \
+                        else self._release_steps(cell)
                     self.runner = StepRunner(cell, steps, self.clock.now())
                     return RUNNING
                 self.read("failures").remedies.append((self.clock.now(), "execution/driver_error", Remedy.GIVE_UP.value))
@@ -352,8 +367,15 @@ class Recover(StatefulAction):
                 return RUNNING
         if self.clock.now() < self.resume_at - 1e-9:
             return RUNNING
-        if self.remedy is Remedy.WAIT_AND_RETRY and cell.gripper.object_detected() and self.runner is None:
-            self.runner = StepRunner(cell, self._set_down_steps(cell), self.clock.now())
+        holding = cell.gripper.object_detected()
+        if (holding or self.interrupted) and self.runner is None and self.set_downs < MAX_SET_DOWNS:
+            # Never hand back with a piece in the gripper, whatever the remedy: a set-down (or release) cut short
+            # by an operator stop is done again once motion is allowed (a 1.5 s stop mid-transport, classified as
+            # the arm's driver error, used to end Recover holding V; the next look carried it and the run gave up).
+            self.set_downs += 1
+            self.interrupted = False
+            steps = self._set_down_steps(cell) if holding else self._release_steps(cell)
+            self.runner = StepRunner(cell, steps, self.clock.now())
             return RUNNING
         operator = self.read("operator")
         if operator.waiting_for:
