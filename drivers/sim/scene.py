@@ -10,6 +10,13 @@ cubes (15 boxes for the 27 cubes; same solid, mass and inertia): 44 resting cont
 piece lying in the staging area, and about a quarter less time per step. Contacts: pieces collide with the
 table, the fixture, each other, the finger pads (explicit pairs) and the wrist; the finger pads also touch the
 table; the arm never collides with the table or itself.
+
+Piece-piece contacts go through a massless, invisible convex-mesh twin of each box (`HULL_SUFFIX`), not the
+boxes: MuJoCo's box-box collider switches a resting face contact between one and two corner points at constant
+penetration (~20 um), and each switch kicks a piece that rests on two supports of different heights; the kicks
+kept it rocking at ~17 Hz and walking 0.1 mm/s for minutes (seed 8006: P on B, 4.7 mm in 60 s). Mesh-mesh
+contacts of the same solids keep their points (0.04 mm in 20 s). The boxes keep every other contact (table,
+fixture, pads, robot), so grasping is unchanged.
 """
 
 from __future__ import annotations
@@ -41,7 +48,9 @@ FINGER_DAMPING = 150.0  # N s/m per finger: about 0.08 m/s per finger at the law
 # Contact bits: static (table, fixture) = 1, pieces = 2, moving robot parts = 4, finger pads = 8. Pads meet the
 # table through the bits and the pieces only through explicit pairs (below).
 _STATIC = 'contype="1" conaffinity="0"'
-_PIECE = 'contype="2" conaffinity="7"'
+_PIECE = 'contype="2" conaffinity="5"'
+_PIECE_HULL = 'contype="16" conaffinity="16" group="3" rgba="0 0 0 0" mass="0"'
+HULL_SUFFIX = "_hull"  # piece_<letter>_<k>_hull: the convex twin of box k that meets the other pieces' twins
 _FINGER = 'contype="8" conaffinity="1"'
 # Pad-piece contacts: the piece's friction, but a stiffer, critically damped contact (4 ms) than the pieces'
 # 10 ms: the tangential compliance of a soft contact let a held piece creep ~3 mm per transfer, 0.7 mm now.
@@ -149,17 +158,33 @@ def _areas_mjcf(layout: CellLayout, table_z: float) -> str:
     return "".join(parts)
 
 
+def _box_vertices(half: np.ndarray) -> str:
+    return " ".join(_f(half * (sx, sy, sz)) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
+
+
+def _piece_hull_assets_mjcf(params: DomainParams) -> str:
+    """The 8-vertex mesh of every piece box, for the piece-piece twins."""
+    return "".join(
+        f'<mesh name="piece_{piece.letter}_{k}{HULL_SUFFIX}" '
+        f'vertex="{_box_vertices(run.half_extents() * params.pieces[piece.letter].cube_size)}"/>'
+        for piece in PIECES
+        for k, run in enumerate(PIECE_RUNS[piece.letter])
+    )
+
+
 def _pieces_mjcf(params: DomainParams, poses: dict[str, PiecePose]) -> str:
     parts = []
     for piece in PIECES:
         p = params.pieces[piece.letter]
         pose = poses[piece.letter]
         rgba = f"{_f(p.colour)} 1"
+        material = f'friction="{p.friction} 0.005 0.0001" solref="{p.timeconst} {p.dampratio}" priority="1"'
         geoms = "".join(
             f'<geom name="piece_{piece.letter}_{k}" type="box" pos="{_f(run.centre() * p.cube_size)}" '
-            f'size="{_f(run.half_extents() * p.cube_size)}" density="{p.density}" '
-            f'friction="{p.friction} 0.005 0.0001" solref="{p.timeconst} {p.dampratio}" priority="1" '
+            f'size="{_f(run.half_extents() * p.cube_size)}" density="{p.density}" {material} '
             f'rgba="{rgba}" {_PIECE}/>'
+            f'<geom name="piece_{piece.letter}_{k}{HULL_SUFFIX}" type="mesh" mesh="piece_{piece.letter}_{k}{HULL_SUFFIX}" '
+            f'pos="{_f(run.centre() * p.cube_size)}" {material} {_PIECE_HULL}/>'
             for k, run in enumerate(PIECE_RUNS[piece.letter])
         )
         parts.append(
@@ -196,6 +221,7 @@ def build_scene_xml(layout: CellLayout, params: DomainParams, poses: dict[str, P
     <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
     <map znear="0.01" zfar="10"/>
   </visual>
+  <asset>{_piece_hull_assets_mjcf(params)}</asset>
   <worldbody>
     <light name="overhead" pos="0.3 0 1.8" dir="0 0 -1" directional="true" castshadow="false"
            diffuse="0.45 0.45 0.45" specular="0 0 0"/>
