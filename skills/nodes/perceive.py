@@ -23,7 +23,7 @@ from skills.nodes.base import (
 )
 from skills.nodes.geometry import assembly_point, measured_offset
 from skills.nodes.look import camera_mounting, capture_view, update_estimates, view_tcp
-from skills.nodes.steps import Step, StepFailure, StepRunner
+from skills.nodes.steps import Step, StepFailure, StepRunner, at_height
 from trees.engine import Param, Port, StatefulAction, Status, register_node
 from world_model.puzzle.pieces import PIECE_LETTERS
 from world_model.robot.tooling import RG2
@@ -67,6 +67,12 @@ class _Look(StatefulAction):
         else:
             tcp = view_tcp(cell, target, cell.motion.view_height, mounting)
         steps = [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)]
+        here = cell.kin().fk(cell.arm.joint_positions())
+        clear_z = cell.layout.table_height + cell.motion.transport_height
+        if len(self._targets) == 1 and here[2, 3] < clear_z - 0.01:
+            # A joint move from low down sweeps the fingers sideways: after a take-out cut short beside the
+            # assembly (cube seed 10038) the first view's move knocked P out. Rise straight up first.
+            steps.insert(0, Step("clear", "line", tcp=at_height(here, clear_z)))
         self.runner = StepRunner(cell, steps, self.clock.now())
 
     def on_start(self) -> Status:

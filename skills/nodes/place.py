@@ -27,6 +27,7 @@ from world_model.robot.tooling import RG2
 from world_model.state import GraspPlan, PieceLocation, PlacedPiece
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
+FLIP_RESULT_COVARIANCE = np.diag([0.004**2] * 3 + [np.radians(5.0) ** 2] * 3)  # a flip's dead-reckoned pose
 
 
 def _support(grid, layout, table_z: float) -> float:
@@ -295,6 +296,9 @@ class Place(StatefulAction):
             estimate.cube_centres = np.asarray(plan.grasp.result_centres, dtype=float).copy()
             estimate.location = PieceLocation.ON_STAND
             estimate.last_seen = self.clock.now()
+            # Dead reckoning is mm off (the piece pivots in the grip, settles on the stand): the next look must
+            # outweigh it, not be pulled towards it (cube seed 10021: L picked off the stand 3.5 mm off).
+            estimate.covariance = FLIP_RESULT_COVARIANCE.copy()
             return SUCCESS
         assembly.placed.append(PlacedPiece(letter, plan.placement.cells, self.clock.now(), plan.grasp.place_shift))
         pieces.set_location(letter, PieceLocation.PLACED)

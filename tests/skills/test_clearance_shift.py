@@ -136,3 +136,17 @@ def test_measured_offset_is_the_mean_in_plane_offset_and_feeds_the_neighbours_sh
     piece = PlacedPiece("L", tuple(cells), 0.0, (0.001, 0.0), offset)
     (got_cells, got_shift), = neighbour_shifts([piece])
     assert got_cells == tuple(cells) and np.allclose(got_shift, (0.0032, -0.0013))
+
+
+def test_a_look_after_a_flip_outweighs_the_flips_dead_reckoning():
+    from skills.nodes.place import FLIP_RESULT_COVARIANCE
+    from skills.perception.fusion import fuse_detection, model_centres
+
+    reckoned = model_centres("L", 0.025) + [0.30, 0.20, 0.06]
+    seen = reckoned + [0.0015, -0.0005, 0.0]  # where the piece really settled, 1.6 mm from the plan
+    seen_covariance = np.diag([0.0005**2] * 3 + [np.radians(0.5) ** 2] * 3)
+    fused = fuse_detection("L", 0.025, reckoned, FLIP_RESULT_COVARIANCE, 10.0, seen, seen_covariance, 12.0)
+    assert np.max(np.linalg.norm(fused.cube_centres - seen, axis=1)) < 0.0002
+    # With the confident covariance of the look before the flip, the fusion would split the difference.
+    stale = fuse_detection("L", 0.025, reckoned, seen_covariance, 10.0, seen, seen_covariance, 12.0)
+    assert np.max(np.linalg.norm(stale.cube_centres - seen, axis=1)) > 0.0006
