@@ -35,7 +35,10 @@ RANDOM_FAULTS: tuple[str, ...] = tuple(FAULT_KINDS)  # one random fault of any k
 
 
 def random_fault_plan(rng: np.random.Generator) -> list[dict[str, Any]]:
-    """One random fault, triggered at a random moment of the assembly (a plan for drivers.faults)."""
+    """One random fault, triggered at a random moment of the assembly (a plan for drivers.faults). Joint-move and
+    capture faults count from the first grip: counted from the start, they all fired inside the opening hand-eye
+    calibration (12-16 joint moves and captures) and never touched the build; arm faults fire up to 0.8 s into
+    their move, so a stop or timeout interrupts a motion."""
     kind = str(rng.choice(RANDOM_FAULTS))
     nth = int(rng.integers(1, 6))
     if kind in ("grasp_slip",):
@@ -43,11 +46,12 @@ def random_fault_plan(rng: np.random.Generator) -> list[dict[str, Any]]:
     elif kind == "failed_grasp":
         when = {"event": "grip", "count": nth}
     elif kind in ("camera_blackout", "missed_detection", "swapped_detection", "pose_noise"):
-        when = {"event": "capture", "count": nth}
+        when = {"event": "capture", "count": nth, "after": "grip"}
     elif kind == "knocked_piece":
         when = float(rng.uniform(3.0, 40.0))
     else:
-        when = {"event": "move_joint", "count": int(rng.integers(2, 12))}
+        when = {"event": "move_joint", "count": int(rng.integers(2, 12)), "after": "grip",
+                "delay": float(rng.uniform(0.0, 0.8))}
     params: dict[str, Any] = {}
     if kind == "arm_timeout":
         params = {"duration": 3.0}

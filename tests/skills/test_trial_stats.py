@@ -48,6 +48,15 @@ def test_random_fault_plans_name_a_known_fault():
         FaultPlan.from_config(plan)
 
 
+def test_random_arm_and_camera_faults_wait_for_the_build():
+    # Counted from the start, they all fired inside the opening calibration's joint moves and captures.
+    for seed in range(60):
+        when = random_fault_plan(np.random.default_rng(seed))[0]["when"]
+        if isinstance(when, dict) and when["event"] in ("move_joint", "capture"):
+            assert when["after"] == "grip"
+            assert when["event"] == "capture" or 0.0 <= when["delay"] <= 0.8
+
+
 def test_append_report_writes_one_json_line_per_trial(tmp_path):
     import json
 
