@@ -41,6 +41,9 @@ LAST_SEEN_COVERED = 0.08
 STAND_OBLIQUE_OFFSETS = (30.0, -30.0, 60.0)
 
 
+GRASP_LIKE_COS = 0.9  # cos of the largest tilt of the tool axis from straight down in a grasp-like pose (26 deg)
+
+
 class _Look(StatefulAction):
     """Move the camera above a point (or to a camera pose), settle, capture; more views while `next_target`
     asks for them; then act on all the views."""
@@ -69,9 +72,11 @@ class _Look(StatefulAction):
         steps = [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)]
         here = cell.kin().fk(cell.arm.joint_positions())
         clear_z = cell.layout.table_height + cell.motion.transport_height
-        if len(self._targets) == 1 and here[2, 3] < clear_z - 0.01:
+        if len(self._targets) == 1 and here[2, 3] < clear_z - 0.01 and here[2, 2] < -GRASP_LIKE_COS:
             # A joint move from low down sweeps the fingers sideways: after a take-out cut short beside the
-            # assembly (cube seed 10038) the first view's move knocked P out. Rise straight up first.
+            # assembly (cube seed 10038) the first view's move knocked P out. Rise straight up first. Only from a
+            # grasp-like pose (tool pointing down): risen from a tilted calibration view, the arm could not reach
+            # the first view without crossing a singularity (trial seeds 20013, 20016).
             steps.insert(0, Step("clear", "line", tcp=at_height(here, clear_z)))
         self.runner = StepRunner(cell, steps, self.clock.now())
 
