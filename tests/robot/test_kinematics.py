@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from world_model.robot.joint_limits import DEFAULT_LIMITS, JointLimits
@@ -84,10 +84,12 @@ joint_configs = st.tuples(
 
 
 @given(joint_configs)
+@example(np.array([0.0, 0.875, -2.25, 0.0, 0.0625, 0.0]))
 def test_ik_round_trip_recovers_the_configuration_and_all_solutions_reach_the_pose(q):
     target = KIN.fk(q)
     solutions = KIN.ik(target, reference_q=q)
-    assert any(np.max(np.abs(s.q - q)) < 1e-6 for s in solutions)
+    # 1e-5 rad: the solver stops at 1e-6 m, which leaves 1-3e-6 rad in the joints of a folded arm (the example).
+    assert any(np.max(np.abs(s.q - q)) < 1e-5 for s in solutions)
     assert solution_space(q) in {s.sol_space for s in solutions}
     assert len({s.sol_space for s in solutions}) == len(solutions)
     for s in solutions:
