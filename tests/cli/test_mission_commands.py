@@ -125,6 +125,8 @@ def test_ctrl_c_halts_and_exits_130(tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "trees.cli.main", "run", str(mission), "--print", "changes"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+        # Ctrl-C's default handling even when the runner was started with SIGINT ignored (a background job).
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     first = proc.stdout.readline()  # the first status change: the tree is ticking
     assert "IDLE -> RUNNING" in first

@@ -45,8 +45,10 @@ with open_run_log(sys.argv[1], "crash_test", {"joint_states_hz": 100}) as log:
 
 def _start(path: Path) -> subprocess.Popen[str]:
     env = dict(os.environ, PYTHONPATH=str(REPO))
+    # The child gets Ctrl-C's default handling even when the test runner was started with SIGINT ignored (a
+    # background job of a non-interactive shell): Python then installs no KeyboardInterrupt and the test hung.
     return subprocess.Popen([sys.executable, "-c", CHILD, str(path)], stdout=subprocess.PIPE, text=True, env=env,
-                            cwd=REPO)
+                            cwd=REPO, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _run_until(proc: subprocess.Popen[str], seconds: float) -> float:
