@@ -216,10 +216,10 @@ def clearance_shift(layout: CellLayout, target: Iterable[Cell],
     (cells, their own shift)) and to the fixture at CLEARANCE_MARGIN where it can, else balances the gaps on both
     sides; no planned cube moves more than MAX_CELL_ERROR off its cell.
 
-    A rigid piece centred on cells PLACE_GAP wider apart than its cubes leaves 0-0.7 mm to a neighbour in a
-    third of the placements (the gap is PLACE_GAP times the difference of the two centroids), less than the
-    0.5-1.5 mm a pick is off; over the 240 cube solutions in random build orders, this shift leaves <= 1 mm in
-    5 % (benchmarks/placement_gaps.py)."""
+    A rigid piece centred on cells PLACE_GAP wider apart than its cubes leaves PLACE_GAP times the difference of
+    the two centroids to a neighbour: 1 mm or less in 40 % of the placements with a neighbour, less than the
+    0.5-1.5 mm a pick is off; over the 240 cube solutions in random build orders this shift leaves 1 mm or less
+    in 10 % (benchmarks/placement_gaps.py)."""
     target = [tuple(int(v) for v in c) for c in target]
     s = layout.cube_size
     mine = planned_centres(layout, target, table_z)

@@ -70,9 +70,9 @@ class _Look(StatefulAction):
         else:
             tcp = view_tcp(cell, target, cell.motion.view_height, mounting)
         steps = [Step("to_view", "joint", tcp=tcp, any_closing_direction=False), Step("settle", "dwell", seconds=0.1)]
-        here = cell.kin().fk(cell.arm.joint_positions())
+        here = cell.kin().fk(cell.arm.joint_positions()) if len(self._targets) == 1 else None
         clear_z = cell.layout.table_height + cell.motion.transport_height
-        if len(self._targets) == 1 and here[2, 3] < clear_z - 0.01 and here[2, 2] < -GRASP_LIKE_COS:
+        if here is not None and here[2, 3] < clear_z - 0.01 and here[2, 2] < -GRASP_LIKE_COS:
             # A joint move from low down sweeps the fingers sideways: after a take-out cut short beside the
             # assembly (cube seed 10038) the first view's move knocked P out. Rise straight up first. Only from a
             # grasp-like pose (tool pointing down): risen from a tilted calibration view, the arm could not reach
