@@ -192,12 +192,27 @@ class PieceInPlace:
 class _AssemblyPoints:
     points: np.ndarray
     in_figure: np.ndarray
+    frame: np.ndarray
 
 
 def _assembly_points(views: Sequence[DepthView], layout: CellLayout, frame: np.ndarray | None) -> _AssemblyPoints:
     frame = figure_frame(views, layout) if frame is None else frame
     points = np.concatenate([view_points(v, 2)[0] for v in views])
-    return _AssemblyPoints(points, apply(invert(frame), points))
+    return _AssemblyPoints(points, apply(invert(frame), points), frame)
+
+
+def nearer_own_cubes(points: np.ndarray, own_centres: np.ndarray, other_centres: np.ndarray) -> np.ndarray:
+    """Which points lie nearer one of the piece's own cube centres than every other piece's (base frame, m):
+    each point goes to the cube it is nearest, so the boundary between neighbours is their mid-plane whatever
+    the depth noise. A fixed box around each neighbour let a neighbour's top face, lifted 1.3 mm and seen with
+    2-4 mm of noise, into the fit and slid it 6 mm sideways (trial seed 20073's T)."""
+    if not len(other_centres) or not len(points):
+        return np.ones(len(points), dtype=bool)
+
+    def nearest(centres: np.ndarray) -> np.ndarray:
+        return np.min(np.linalg.norm(points[:, None, :] - centres[None], axis=2), axis=1)
+
+    return nearest(np.asarray(own_centres, dtype=float)) < nearest(np.asarray(other_centres, dtype=float))
 
 
 def _fit_placed(
@@ -220,12 +235,10 @@ def _fit_placed(
         near |= np.all(np.abs(local - centre) <= s / 2 + search_margin, axis=1)
     # Above the table, and not on the fixture along the figure's -x and -y sides.
     keep = near & (in_figure[:, 2] > 0.002) & np.all(in_figure[:, :2] > 0.001, axis=1)
-    for cell in other_cells:
-        centre = (np.asarray(cell, dtype=float) + 0.5) * s
-        keep &= ~np.all(np.abs(in_figure - centre) <= s / 2 + 0.0015, axis=1)
-    if other_centres is not None and len(other_centres):
-        for centre in np.asarray(other_centres, dtype=float):
-            keep &= ~np.all(np.abs(points - centre) <= s / 2 + 0.0015, axis=1)
+    others = [apply(cloud.frame, (np.asarray(list(other_cells), dtype=float).reshape(-1, 3) + 0.5) * s)]
+    if other_centres is not None:
+        others.append(np.asarray(other_centres, dtype=float).reshape(-1, 3))
+    keep[keep] = nearer_own_cubes(points[keep], corners, np.concatenate(others))
     selected = points[keep]
     if len(selected) > max_points:
         selected = selected[np.random.default_rng(seed).choice(len(selected), max_points, replace=False)]

@@ -1,0 +1,64 @@
+"""The placed piece's fit keeps to its own points when a neighbour sits a little high: depth noise lifts the
+neighbour's top face out of any fixed box around its cubes (trial seed 20073: L 1.3 mm high, T's fit 6 mm off)."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scene_render import (
+    PALETTE,
+    PlacedPiece,
+    Scene,
+    SceneRenderer,
+    look_at,
+    placed_cells,
+    placed_pose,
+    random_partial_assembly,
+)
+
+from skills.perception.verification import check_placement, nearer_own_cubes
+from world_model.cell_layout import DEFAULT_LAYOUT
+
+S = DEFAULT_LAYOUT.cube_size
+CENTRE = np.array([*DEFAULT_LAYOUT.cell_center((1, 1, 1))[:2], DEFAULT_LAYOUT.table_height + S])
+LIFT = 0.0015  # m: how high the earlier pieces sit
+
+
+def verify_views(pieces, seed):
+    # Verify's two views: from above, and oblique from the robot's side (azimuth 210 deg, 35 deg down).
+    rng = np.random.default_rng(seed)
+    azimuth, elevation = np.radians(210.0), np.radians(35.0)
+    oblique = CENTRE + 0.45 * np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
+                                        np.sin(elevation)])
+    renderer = SceneRenderer(Scene(pieces))
+    try:
+        return [renderer.view(look_at(CENTRE + [0, 0, 0.42], CENTRE), rng), renderer.view(look_at(oblique, CENTRE), rng)]
+    finally:
+        renderer.close()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_last_piece_fit_ignores_a_lifted_neighbour(seed):
+    plan = random_partial_assembly(np.random.default_rng(seed), 5)
+    pieces = []
+    for k, (letter, orientation, anchor) in enumerate(plan):
+        pose = placed_pose(letter, orientation, anchor)
+        if k < len(plan) - 1:
+            pose = pose.copy()
+            pose[2, 3] += LIFT
+        pieces.append(PlacedPiece(letter, pose, PALETTE[letter]))
+    letter, orientation, anchor = plan[-1]
+    others = set().union(*(placed_cells(p, o, a) for p, o, a in plan[:-1]))
+    check = check_placement(verify_views(pieces, seed), letter, placed_pose(letter, orientation, anchor), others)
+    assert check.position_error < 0.0015
+
+
+@given(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(0.3, 0.8), st.floats(-0.004, 0.004))
+def test_points_go_to_the_nearest_cube(fx, fy, fz, noise):
+    """A point on the top face of the neighbour (one cube along -x) stays the neighbour's whatever the noise;
+    one on the piece's own top face stays the piece's."""
+    own, neighbour = np.array([[0.0, 0.0, 0.0]]), np.array([[-S, 0.0, 0.0]])
+    on_neighbour = np.array([[-S + fx * S, fy * S, S / 2 + fz * 0.002 + noise]])
+    on_own = np.array([[fx * S, fy * S, S / 2 + noise]])
+    assert not nearer_own_cubes(on_neighbour, own, neighbour)[0]
+    assert nearer_own_cubes(on_own, own, neighbour)[0]
