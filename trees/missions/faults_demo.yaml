@@ -1,5 +1,6 @@
 # One fault of each kind (drivers.faults) injected into one assembly; the tree recovers from each. Faults
-# fire on driver events (the n-th grip, capture, arm command...) or at a clock time.
+# fire on driver events (the n-th grip, capture, arm command...) or at a clock time. The capture faults count
+# from the first grip: counted from the start they all fell inside the hand-eye calibration's views.
 mission: faults_demo
 description: The cube assembly with eleven injected faults, one of each kind.
 rate_hz: 20
@@ -19,12 +20,12 @@ log:
   path: runs/faults_demo_seed{seed}.mcap
   camera_hz: 0.0
 faults:
-  - {when: {event: capture, count: 1}, fault: camera_blackout}
+  - {when: {event: capture, count: 1, after: grip}, fault: camera_blackout}
   - {when: {event: grip, count: 1}, fault: failed_grasp}
   - {when: {event: transport, count: 2, delay: 0.3}, fault: grasp_slip}
-  - {when: {event: capture, count: 6}, fault: missed_detection}
-  - {when: {event: capture, count: 8}, fault: swapped_detection}
-  - {when: {event: capture, count: 10}, fault: pose_noise}
+  - {when: {event: capture, count: 3, after: grip}, fault: missed_detection}
+  - {when: {event: capture, count: 6, after: grip}, fault: swapped_detection}
+  - {when: {event: capture, count: 9, after: grip}, fault: pose_noise}
   - {when: {event: move_joint, count: 20}, fault: ik_error}
   - {when: {event: move_joint, count: 26}, fault: driver_error}
   - {when: {event: move_joint, count: 34}, fault: arm_timeout, params: {duration: 3.0}}
