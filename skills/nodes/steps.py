@@ -223,6 +223,10 @@ class StepRunner:
                     arm.stop()
                     return StepFailure("arm_timeout", f"{step.name}: no result after {elapsed:.1f} s")
                 return "running"
+            if status is MotionStatus.STOPPED:
+                # The runner stops the arm only on halt() or after reporting a failure, and polls no more then:
+                # a STOPPED arm seen here was stopped from outside, by the operator (Recover waits it out).
+                return StepFailure("operator_stop", f"{step.name}: the arm was stopped (operator stop)")
             if status is not MotionStatus.DONE:
                 why = arm.last_error or status.value
                 return StepFailure("driver_error", f"{step.name}: arm {status.value} ({why})")

@@ -67,9 +67,9 @@ def test_grasp_slip_is_recovered_wherever_the_piece_lands(delay):
 
 # An operator stop in the middle of a motion (the case above stops a command before it starts). The first transfer of
 # place_one is a flip of V onto the stand (transport events 1-3: lift, tilt, lower onto the stand), then the
-# insertion (4-7: lift, transport, lower, insert). The running step sees the arm STOPPED and reports the arm's
-# driver error; Recover waits the stop out, sets V down on the staging area (one cube higher after a flip cut short,
-# since V may have pivoted in the grip) and the next cycle places it.
+# insertion (4-7: lift, transport, lower, insert). The running step sees the arm STOPPED and reports an operator stop
+# (it reported a driver error before session 6); Recover waits the stop out, sets V down on the staging area (one cube
+# higher after a flip cut short, since V may have pivoted in the grip) and the next cycle places it.
 MID_MOTION_STOPS = {
     # 1.5 s, shorter than Recover's stop_wait: Recover used to end holding V (its set-down refused by the stop and
     # not started again); the next look carried V around and the run gave up.
@@ -88,8 +88,8 @@ def test_an_operator_stop_mid_motion_sets_the_held_piece_down_and_the_piece_is_p
     report = execute(run)
     assert report.faults == ["operator_stop"]
     # One failure, handled by one Recover: no later node met the stop or a piece still in the gripper.
-    assert report.failure_kinds == {"execution/driver_error": 1}
-    assert [r[2] for r in report.remedies] == ["re_perceive"]
+    assert report.failure_kinds == {"execution/stop": 1}
+    assert [r[2] for r in report.remedies] == ["wait_and_retry"]
     assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
     assert report.collisions == 0 and report.joint_limit_violations == 0
 
