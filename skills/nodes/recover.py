@@ -19,7 +19,7 @@ from typing import ClassVar
 import numpy as np
 
 from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, MAP_IO, OPERATOR_IO, PIECES_IO, PLAN_IO, cell_of
-from skills.nodes.choose import stand_piece, table_grids
+from skills.nodes.choose import relaxations, stand_piece, table_grids
 from skills.nodes.clear_stand import (
     footprint_clears_so_far,
     pieces_in_footprint,
@@ -30,6 +30,7 @@ from skills.nodes.clear_stand import (
 )
 from skills.nodes.geometry import top_down_pose
 from skills.nodes.observers import assembly_area
+from skills.nodes.sequence import undo_depth
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal, yaw_of
 from skills.nodes.take_out import (
     absent_from_cells,
@@ -54,6 +55,17 @@ def backtracks_so_far(remedies) -> int:
     failure)."""
     return sum(1 for _, kind, remedy in remedies
                if remedy == Remedy.TAKE_OUT.value and kind.split("/")[0] in ("planning", "sequence"))
+
+
+
+def backtrack_letters(layout, assembly, grids) -> tuple[str, ...]:
+    """The placed pieces to take out of a dead end, the last placed first (`sequence.undo_depth` on the rests seen
+    now, pieces not seen planned as unknown); empty when no depth gives a full build (undoing would only
+    repeat it: trial seed 20173, T balanced on an edge at 45 deg, had no plan even from an empty assembly)."""
+    missing = relaxations(assembly, grids, None)[0][0]
+    placed = [(p.letter, p.cells) for p in assembly.placed]
+    depth = undo_depth(assembly.figure_cells, placed, grids, layout, unknown=missing)
+    return () if depth is None else tuple(letter for letter, _ in reversed(placed[-depth:]))
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
@@ -110,6 +122,8 @@ class Recover(StatefulAction):
                      and backtracks_so_far(failures.remedies) < MAX_BACKTRACKS
                      and len(failures.remedies) + 1 <= budget.per_run)
         grids = table_grids(self.read("pieces"), assembly, cell.layout.table_height)
+        undo = backtrack_letters(cell.layout, assembly, grids) if backtrack else ()
+        backtrack = bool(undo)
         on_stand_now = stand_piece(grids, cell.layout, cell.layout.table_height)
         self.stand_queue: list[str] = []
         if (wants_stand_cleared(failure, on_stand_now, stand_clears_so_far(failures.remedies))
@@ -127,10 +141,12 @@ class Recover(StatefulAction):
             self.stand_queue = list(in_footprint)
             backtrack = False
         if backtrack:
-            # A dead end (no placement of what is left works): undo the last placement and forbid it as the
-            # next step, so the chooser builds on differently; bounded by MAX_BACKTRACKS.
-            last = assembly.placed[-1]
-            plan.rejected.add((last.letter, last.cells))
+            # A dead end (no placement of what is left works): undo as many of the last placements as it takes
+            # for a full build from the rests seen now (not just the last one: its placement was often forced)
+            # and forbid the first of them as the next step, so the chooser builds on differently; bounded by
+            # MAX_BACKTRACKS.
+            first = next(p for p in assembly.placed if p.letter == undo[-1])
+            plan.rejected.add((first.letter, first.cells))
             self.remedy = Remedy.TAKE_OUT
         failures.remedies.append((self.clock.now(), f"{failure.category.value}/{failure.kind}", self.remedy.value))
         failures.pending = None
@@ -161,9 +177,10 @@ class Recover(StatefulAction):
             placement = next((p for p in assembly.placed if p.letter == letter), None)
             if not backtrack and placement is not None and rejects_on_take_out(failure, earlier):
                 plan.rejected.add((letter, placement.cells))
-            # The worst piece first, then every other piece the same Verify found off its cells.
+            # The worst piece first, then every other piece the same Verify found off its cells (a backtrack:
+            # the placements to undo, the last first).
             off_too = [f.piece for f in failures.history if f.piece in self.off and f.time == failure.time]
-            letters = list(dict.fromkeys([letter, *off_too]))
+            letters = list(dict.fromkeys([letter, *off_too, *(undo if backtrack else ())]))
             self.take_out_queue = list(take_out_all_order(cell.layout, assembly, letters, self.read("map").table_z))
         if self.remedy is Remedy.WAIT_FOR_OPERATOR:
             self.read("operator").waiting_for = "retry"

@@ -10,8 +10,9 @@ A piece's flips happen right before its insertion, so the stand is free for ever
 (`first_letter`: the piece already on the stand must go next).
 
 `unknown` letters are pieces not seen now (or whose rest estimate is doubted): they are assumed to reach any
-placement (two flips reach every rest class) and are never the first step, so a build goes on with the pieces
-that are seen while the missing one is searched for (the next cycles look again).
+placement (two flips reach every rest class) that a top-down transfer can insert (room for the fingers) and are
+never the first step, so a build goes on with the pieces that are seen while the missing one is searched for (the
+next cycles look again).
 """
 
 from __future__ import annotations
@@ -76,6 +77,10 @@ def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[s
                 chains = transfer_chains(grids[letter].cells, cells, occ, layout, MAX_FLIPS)
                 if not chains or (done == 0 and direct_first and chains[0]):
                     continue
+            elif not transfer_chains(normalize(cells), cells, occ, layout, 0):
+                # Any rest, but still a top-down insertion: the fingers need room there (trial seed 21178: A,
+                # doubted, was left a slot no grasp reaches, and the build ended with no placement for it).
+                continue
             rest = dfs(done | 1 << i, occ | frozenset(cells))
             if rest is not None:
                 return [(letter, cells), *rest]
@@ -159,3 +164,24 @@ def first_steps(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Map
         if examined >= limit:
             break
     return list(found)
+
+
+def undo_depth(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapping[str, RestingGrid],
+               layout: CellLayout, unknown: frozenset[str] = frozenset()) -> int | None:
+    """Fewest last placements to take out so that a full build exists with every seen piece planned from the rest
+    it is seen in (each piece taken out rests as it sat in the assembly: take-outs set it down that way); None
+    when no depth does (the seen rests themselves are the dead end). A dead end caused by a piece whose rest has
+    no plan with the placed pieces is usually rooted several placements back (trial seed 21178: A's rest changed
+    after the first placement, the build went on with A doubted, and undoing only the last one repeated it)."""
+    import numpy as np
+
+    placed = [(k, tuple(sorted(c))) for k, c in placed]
+    cube = layout.cube_size
+    for depth in range(1, len(placed) + 1):
+        kept, removed = placed[:-depth], placed[-depth:]
+        trial = dict(grids)
+        for letter, cells in removed:
+            trial[letter] = RestingGrid(0.0, np.zeros(3), normalize(cells), cube)
+        if plan_sequence(figure_cells, kept, trial, layout, unknown=frozenset(unknown) - {k for k, _ in removed}):
+            return depth
+    return None
