@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
@@ -51,25 +52,26 @@ def _start(path: Path) -> subprocess.Popen[str]:
                             cwd=REPO, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
-def _run_until(proc: subprocess.Popen[str], seconds: float) -> float:
+def _run_until(proc: subprocess.Popen[str], seconds: float) -> list[float]:
+    # The clock times the child reported written, up to the first at or past `seconds`.
     assert proc.stdout is not None
-    last = 0.0
+    written: list[float] = []
     for line in proc.stdout:
-        last = float(line)
-        if last >= seconds:
+        written.append(float(line))
+        if written[-1] >= seconds:
             break
-    return last
+    return written
 
 
 def test_sigkill_then_recover_keeps_all_but_the_last_second(tmp_path: Path) -> None:
     broken, fixed = tmp_path / "killed.mcap", tmp_path / "fixed.mcap"
     proc = _start(broken)
-    last_written = _run_until(proc, 2.5)
+    written = _run_until(proc, 2.5)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=10)
     assert proc.stdout is not None
-    for line in proc.stdout:  # anything printed between our read and the kill was written too
-        last_written = max(last_written, float(line))
+    written += [float(line) for line in proc.stdout]  # printed between our read and the kill: written too
+    last_written = max(written)
     with pytest.raises(LogFileError, match="truncated"):
         open_log(broken)
     result = recover(broken, fixed)
@@ -79,8 +81,13 @@ def test_sigkill_then_recover_keeps_all_but_the_last_second(tmp_path: Path) -> N
         # The first sample is the loop's first pass: 0.06 s late in a fresh clone at load 5 (0.25 s allowed).
         assert times == sorted(times) and times[0] == pytest.approx(0.0, abs=0.25)
         assert times[-1] >= last_written - 1.0
-        # Nothing in the middle is missing: 100 Hz throttled from a ~90 Hz loop has no gap over 0.05 s.
-        assert max(b - a for a, b in zip(times, times[1:], strict=False)) < 0.05
+        # Nothing in the middle is missing: every sample written before the last second is there, or one
+        # less than the 100 Hz throttle's 0.01 s before it. Not a bound on the gaps: at load 6-8 the loop
+        # itself pauses for more than 0.05 s, and that failed a full-suite run.
+        kept = np.asarray(times)
+        for t in (t for t in written if t <= last_written - 1.0):
+            nearest = kept[np.searchsorted(kept, t + 1e-4) - 1]
+            assert t - nearest <= 0.0101, (t, nearest)
         assert log.status_changes()[-1].time >= last_written - 1.0
     with AnyReader([fixed]) as reader:  # the salvaged file is whole for an independent reader too
         assert result.messages == sum(1 for _ in reader.messages())
