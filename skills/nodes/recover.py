@@ -57,7 +57,6 @@ def backtracks_so_far(remedies) -> int:
                if remedy == Remedy.TAKE_OUT.value and kind.split("/")[0] in ("planning", "sequence"))
 
 
-
 def backtrack_letters(layout, assembly, grids) -> tuple[str, ...]:
     """The placed pieces to take out of a dead end, the last placed first (`sequence.undo_depth` on the rests seen
     now, pieces not seen planned as unknown); empty when no depth gives a full build (undoing would only
@@ -66,6 +65,7 @@ def backtrack_letters(layout, assembly, grids) -> tuple[str, ...]:
     placed = [(p.letter, p.cells) for p in assembly.placed]
     depth = undo_depth(assembly.figure_cells, placed, grids, layout, unknown=missing)
     return () if depth is None else tuple(letter for letter, _ in reversed(placed[-depth:]))
+
 
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
