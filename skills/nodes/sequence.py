@@ -20,6 +20,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from functools import cache
 
+import numpy as np
+
 from skills.nodes.flips import MAX_FLIPS, reachable_rests, transfer_chains
 from skills.nodes.geometry import QUARTER_TURNS, RestingGrid
 from world_model.cell_layout import CellLayout
@@ -173,8 +175,6 @@ def undo_depth(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapp
     when no depth does (the seen rests themselves are the dead end). A dead end caused by a piece whose rest has
     no plan with the placed pieces is usually rooted several placements back (trial seed 21178: A's rest changed
     after the first placement, the build went on with A doubted, and undoing only the last one repeated it)."""
-    import numpy as np
-
     placed = [(k, tuple(sorted(c))) for k, c in placed]
     cube = layout.cube_size
     for depth in range(1, len(placed) + 1):
