@@ -86,8 +86,8 @@ def test_sigkill_then_recover_keeps_all_but_the_last_second(tmp_path: Path) -> N
         # itself pauses for more than 0.05 s, and that failed a full-suite run.
         kept = np.asarray(times)
         for t in (t for t in written if t <= last_written - 1.0):
-            nearest = kept[np.searchsorted(kept, t + 1e-4) - 1]
-            assert t - nearest <= 0.0101, (t, nearest)
+            before = int(np.searchsorted(kept, t + 1e-4)) - 1  # the last kept sample at or before t
+            assert before >= 0 and t - kept[before] <= 0.0101, (t, kept[max(before, 0)])
         assert log.status_changes()[-1].time >= last_written - 1.0
     with AnyReader([fixed]) as reader:  # the salvaged file is whole for an independent reader too
         assert result.messages == sum(1 for _ in reader.messages())

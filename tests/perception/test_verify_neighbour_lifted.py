@@ -10,13 +10,14 @@ from scene_render import (
     PlacedPiece,
     Scene,
     SceneRenderer,
-    look_at,
     placed_cells,
     placed_pose,
     random_partial_assembly,
 )
 
+from skills.nodes.perceive import VERIFY_AZIMUTHS
 from skills.perception.verification import check_placement, nearer_own_cubes
+from skills.perception.viewpoints import inspection_poses
 from world_model.cell_layout import DEFAULT_LAYOUT
 
 S = DEFAULT_LAYOUT.cube_size
@@ -25,14 +26,11 @@ LIFT = 0.0015  # m: how high the earlier pieces sit
 
 
 def verify_views(pieces, seed):
-    # Verify's two views: from above, and oblique from the robot's side (azimuth 210 deg, 35 deg down).
+    # Verify's two views (skills.nodes.perceive.Verify): from above, and tilted 35 deg from the robot's side.
     rng = np.random.default_rng(seed)
-    azimuth, elevation = np.radians(210.0), np.radians(35.0)
-    oblique = CENTRE + 0.45 * np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
-                                        np.sin(elevation)])
     renderer = SceneRenderer(Scene(pieces))
     try:
-        return [renderer.view(look_at(CENTRE + [0, 0, 0.42], CENTRE), rng), renderer.view(look_at(oblique, CENTRE), rng)]
+        return [renderer.view(pose, rng) for pose in inspection_poses(CENTRE, 2, 0.45, 35.0, VERIFY_AZIMUTHS)]
     finally:
         renderer.close()
 
@@ -53,12 +51,12 @@ def test_last_piece_fit_ignores_a_lifted_neighbour(seed):
     assert check.position_error < 0.0015
 
 
-@given(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(0.3, 0.8), st.floats(-0.004, 0.004))
-def test_points_go_to_the_nearest_cube(fx, fy, fz, noise):
-    """A point on the top face of the neighbour (one cube along -x) stays the neighbour's whatever the noise;
-    one on the piece's own top face stays the piece's."""
+@given(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(0.0006, 0.0016), st.floats(-0.004, 0.004))
+def test_points_go_to_the_nearest_cube(fx, fy, lift, noise):
+    """A point on the top face of the neighbour (one cube along -x, sitting `lift` m high) stays the
+    neighbour's whatever the depth noise; one on the piece's own top face stays the piece's."""
     own, neighbour = np.array([[0.0, 0.0, 0.0]]), np.array([[-S, 0.0, 0.0]])
-    on_neighbour = np.array([[-S + fx * S, fy * S, S / 2 + fz * 0.002 + noise]])
+    on_neighbour = np.array([[-S + fx * S, fy * S, S / 2 + lift + noise]])
     on_own = np.array([[fx * S, fy * S, S / 2 + noise]])
     assert not nearer_own_cubes(on_neighbour, own, neighbour)[0]
     assert nearer_own_cubes(on_own, own, neighbour)[0]
