@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from skills.perception.cloud import view_points
@@ -35,6 +36,7 @@ from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT, Stand
 
 _DEPTH_MATCH = 0.005  # a model point and an observed depth this close (m, along the ray) agree
+_ASSIGNMENT_BONUS = 10.0  # per segment given a letter: explaining one more segment outweighs any score gap
 
 
 @dataclass(frozen=True)
@@ -140,7 +142,7 @@ def _fit_segment(
     points = segment.points
     if len(points) > settings.max_fit_points:
         points = points[rng.choice(len(points), settings.max_fit_points, replace=False)]
-    hypotheses = hypotheses[: settings.hypotheses_to_fit]
+    hypotheses = hypotheses_to_fit(hypotheses, settings.hypotheses_to_fit)
     if len(hypotheses) > 1:
         # Early rejection: render-and-compare at the grid pose costs a fraction of a registration, and the
         # coverage a hypothesis has there moves by less than 0.07 through registration (seeds 1-8), so one
@@ -156,6 +158,24 @@ def _fit_segment(
         candidates.append(_Candidate(hypothesis, fit, coverage))
     candidates.sort(key=lambda c: -c.score)
     return candidates
+
+
+def hypotheses_to_fit(hypotheses: Sequence[Hypothesis], count: int) -> list[Hypothesis]:
+    """The grid hypotheses worth registering, best first: the best of every letter that ties with the best
+    hypothesis on the grid, then the next best up to `count` in all. A grid that shows only part of a piece
+    (two columns of a P whose third no view saw) fits many letters equally; cut at `count` by list order, the P
+    was never registered and its V-shaped part took the V (trial seed 30246)."""
+    if not hypotheses:
+        return []
+    best = (hypotheses[0].mismatched, hypotheses[0].matched)
+    chosen: list[Hypothesis] = []
+    tied_letters: set[str] = set()
+    for hypothesis in hypotheses:
+        if (hypothesis.mismatched, hypothesis.matched) == best and hypothesis.letter not in tied_letters:
+            tied_letters.add(hypothesis.letter)
+            chosen.append(hypothesis)
+    rest = [h for h in hypotheses if not any(h is c for c in chosen)]
+    return chosen + rest[: max(0, count - len(chosen))]
 
 
 def _acceptable(candidate: _Candidate, settings: DetectionSettings) -> bool:
@@ -543,20 +563,29 @@ def _refit_quality(points: np.ndarray, model: PieceModel, fit: ModelFit) -> Mode
 def _assign_letters(
     per_segment: list[tuple[Segment, list[_Candidate]]], settings: DetectionSettings
 ) -> dict[int, _Candidate]:
-    # Greedy by score: each letter to at most one segment; a segment that loses its best letter takes its
-    # best acceptable hypothesis of a letter still free. Returns the chosen candidate per segment index.
-    options = sorted(
-        ((c.score, i, c) for i, (_, cands) in enumerate(per_segment) for c in cands if _acceptable(c, settings)),
-        key=lambda item: -item[0],
-    )
-    taken_letters: set[str] = set()
-    chosen: dict[int, _Candidate] = {}
-    for _, index, candidate in options:
-        if index in chosen or candidate.hypothesis.letter in taken_letters:
-            continue
-        chosen[index] = candidate
-        taken_letters.add(candidate.hypothesis.letter)
-    return chosen
+    # Each letter to at most one segment: as many segments explained as possible, then the highest total score
+    # (an optimal assignment, scipy's linear_sum_assignment). Greedy by score gave a V to a half-seen P whose
+    # V-shaped part fitted it best, and the true V, with no other letter, was left to a wrong free fit (trial
+    # seed 30246). Returns the chosen candidate per segment index.
+    letters = sorted({c.hypothesis.letter for _, cands in per_segment for c in cands})
+    if not letters:
+        return {}
+    column = {letter: j for j, letter in enumerate(letters)}
+    best: dict[tuple[int, int], _Candidate] = {}
+    for i, (_, candidates) in enumerate(per_segment):
+        for candidate in candidates:
+            key = (i, column[candidate.hypothesis.letter])
+            if _acceptable(candidate, settings) and (key not in best or candidate.score > best[key].score):
+                best[key] = candidate
+    if not best:
+        return {}
+    # Every acceptable score lies within about 1.4-2.0, so a bonus larger than their spread per explained
+    # segment makes the count decide first.
+    weight = np.zeros((len(per_segment), len(letters)))
+    for (i, j), candidate in best.items():
+        weight[i, j] = _ASSIGNMENT_BONUS + candidate.score
+    rows, cols = linear_sum_assignment(weight, maximize=True)
+    return {int(i): best[(int(i), int(j))] for i, j in zip(rows, cols, strict=True) if (int(i), int(j)) in best}
 
 
 def _detection(best: _Candidate, candidates: list[_Candidate]) -> Detection:
