@@ -8,7 +8,6 @@ from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from skills.perception.cloud import view_points
@@ -36,7 +35,6 @@ from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT, Stand
 
 _DEPTH_MATCH = 0.005  # a model point and an observed depth this close (m, along the ray) agree
-_ASSIGNMENT_BONUS = 10.0  # per segment given a letter: explaining one more segment outweighs any score gap
 
 
 @dataclass(frozen=True)
@@ -142,14 +140,13 @@ def _fit_segment(
     points = segment.points
     if len(points) > settings.max_fit_points:
         points = points[rng.choice(len(points), settings.max_fit_points, replace=False)]
-    hypotheses = hypotheses_to_fit(hypotheses, settings.hypotheses_to_fit)
     if len(hypotheses) > 1:
         # Early rejection: render-and-compare at the grid pose costs a fraction of a registration, and the
         # coverage a hypothesis has there moves by less than 0.07 through registration (seeds 1-8), so one
         # far below the best cannot overtake it.
         initial = [_coverage(models[h.letter], h.pose, views) for h in hypotheses]
-        bar = max(initial) - settings.prescreen_margin
-        hypotheses = [h for h, c in zip(hypotheses, initial, strict=True) if c >= bar]
+        hypotheses = hypotheses_to_fit(hypotheses, initial, max(initial) - settings.prescreen_margin,
+                                       settings.hypotheses_to_fit)
     candidates = []
     for hypothesis in hypotheses:
         model = models[hypothesis.letter]
@@ -160,22 +157,22 @@ def _fit_segment(
     return candidates
 
 
-def hypotheses_to_fit(hypotheses: Sequence[Hypothesis], count: int) -> list[Hypothesis]:
-    """The grid hypotheses worth registering, best first: the best of every letter that ties with the best
-    hypothesis on the grid, then the next best up to `count` in all. A grid that shows only part of a piece
-    (two columns of a P whose third no view saw) fits many letters equally; cut at `count` by list order, the P
-    was never registered and its V-shaped part took the V (trial seed 30246)."""
-    if not hypotheses:
-        return []
-    best = (hypotheses[0].mismatched, hypotheses[0].matched)
-    chosen: list[Hypothesis] = []
-    tied_letters: set[str] = set()
-    for hypothesis in hypotheses:
-        if (hypothesis.mismatched, hypothesis.matched) == best and hypothesis.letter not in tied_letters:
-            tied_letters.add(hypothesis.letter)
-            chosen.append(hypothesis)
-    rest = [h for h in hypotheses if not any(h is c for c in chosen)]
-    return chosen + rest[: max(0, count - len(chosen))]
+def hypotheses_to_fit(hypotheses: Sequence[Hypothesis], coverage: Sequence[float], bar: float,
+                      count: int) -> list[Hypothesis]:
+    """The grid hypotheses worth registering: of those whose coverage at the grid pose reaches `bar`, the
+    best-covered of every letter, then the next best-covered up to `count` in all. A grid that shows only part
+    of a piece (two columns of a P whose third no view saw) fits every letter equally; cut at `count` in grid
+    order, the P was never registered and its V-shaped part took the V (trial seeds 30246, 30249)."""
+    order = sorted((i for i, c in enumerate(coverage) if c >= bar), key=lambda i: (-coverage[i], i))
+    ranked = [hypotheses[i] for i in order]
+    letters: set[str] = set()
+    first = []
+    for hypothesis in ranked:
+        if hypothesis.letter not in letters:
+            letters.add(hypothesis.letter)
+            first.append(hypothesis)
+    rest = [h for h in ranked if not any(h is f for f in first)]
+    return first + rest[: max(0, count - len(first))]
 
 
 def _acceptable(candidate: _Candidate, settings: DetectionSettings) -> bool:
@@ -563,29 +560,42 @@ def _refit_quality(points: np.ndarray, model: PieceModel, fit: ModelFit) -> Mode
 def _assign_letters(
     per_segment: list[tuple[Segment, list[_Candidate]]], settings: DetectionSettings
 ) -> dict[int, _Candidate]:
-    # Each letter to at most one segment: as many segments explained as possible, then the highest total score
-    # (an optimal assignment, scipy's linear_sum_assignment). Greedy by score gave a V to a half-seen P whose
-    # V-shaped part fitted it best, and the true V, with no other letter, was left to a wrong free fit (trial
-    # seed 30246). Returns the chosen candidate per segment index.
-    letters = sorted({c.hypothesis.letter for _, cands in per_segment for c in cands})
-    if not letters:
-        return {}
-    column = {letter: j for j, letter in enumerate(letters)}
-    best: dict[tuple[int, int], _Candidate] = {}
-    for i, (_, candidates) in enumerate(per_segment):
+    # Greedy by score, each letter to at most one segment; then every segment left without a letter takes one
+    # along an augmenting path (the segments on it switch to another acceptable letter, none loses its letter).
+    # Greedy alone gave the V to a half-seen P whose V-shaped part fitted it best, and left the true V, with
+    # no other letter, to a wrong free fit (trial seed 30246); an assignment by total score instead, or
+    # augmenting the best-scored segment first, gave a letter to a fragment over the whole piece (benchmark
+    # scene 122). Returns the chosen candidate per segment index.
+    options: list[dict[str, _Candidate]] = []
+    for _, candidates in per_segment:
+        best: dict[str, _Candidate] = {}
         for candidate in candidates:
-            key = (i, column[candidate.hypothesis.letter])
-            if _acceptable(candidate, settings) and (key not in best or candidate.score > best[key].score):
-                best[key] = candidate
-    if not best:
-        return {}
-    # Every acceptable score lies within about 1.4-2.0, so a bonus larger than their spread per explained
-    # segment makes the count decide first.
-    weight = np.zeros((len(per_segment), len(letters)))
-    for (i, j), candidate in best.items():
-        weight[i, j] = _ASSIGNMENT_BONUS + candidate.score
-    rows, cols = linear_sum_assignment(weight, maximize=True)
-    return {int(i): best[(int(i), int(j))] for i, j in zip(rows, cols, strict=True) if (int(i), int(j)) in best}
+            letter = candidate.hypothesis.letter
+            if _acceptable(candidate, settings) and (letter not in best or candidate.score > best[letter].score):
+                best[letter] = candidate
+        options.append(best)
+    ranked = sorted(((c.score, i, k) for i, best in enumerate(options) for k, c in best.items()), reverse=True)
+    owner: dict[str, int] = {}
+    letter_of: dict[int, str] = {}
+    for _, index, letter in ranked:
+        if index not in letter_of and letter not in owner:
+            owner[letter], letter_of[index] = index, letter
+
+    def augment(index: int, visited: set[str]) -> bool:
+        for letter in sorted(options[index], key=lambda k: -options[index][k].score):
+            if letter in visited:
+                continue
+            visited.add(letter)
+            if letter not in owner or augment(owner[letter], visited):
+                owner[letter], letter_of[index] = index, letter
+                return True
+        return False
+
+    # The largest segments first: a fragment is smaller than the piece whose letter it would take.
+    for _, index in sorted(((len(per_segment[i][0].points), i) for i, best in enumerate(options)
+                            if best and i not in letter_of), key=lambda item: (-item[0], item[1])):
+        augment(index, set())
+    return {index: options[index][letter] for index, letter in letter_of.items()}
 
 
 def _detection(best: _Candidate, candidates: list[_Candidate]) -> Detection:

@@ -3,6 +3,7 @@ trial seed 30246's first look (one top view), where a P showing two of its three
 true V was given the P by a free fit 190 mm off; the first pick then carried the P into the V's cells."""
 
 import itertools
+from types import SimpleNamespace
 
 import numpy as np
 from hypothesis import given
@@ -50,13 +51,15 @@ def _hypothesis(letter: str, matched: int, mismatched: int = 0) -> Hypothesis:
     return Hypothesis(letter, 0, np.eye(4), matched, mismatched)
 
 
-def test_every_letter_tied_on_the_grid_is_registered():
-    ordered = [_hypothesis(k, 2) for k in "VLTZAABBPP"] + [_hypothesis("V", 1, 1)]
-    chosen = detection.hypotheses_to_fit(ordered, 6)
-    assert [h.letter for h in chosen] == list("VLTZABP")
+def test_the_best_covered_of_every_letter_is_registered_then_the_next_best():
+    ordered = [_hypothesis(k, 2) for k in "VLTZAABBPP"]
+    coverage = [0.63, 0.50, 0.49, 0.50, 0.57, 0.52, 0.50, 0.46, 0.49, 0.68]
+    chosen = detection.hypotheses_to_fit(ordered, coverage, 0.48, 6)
+    # Seed 30249's merged fragments: the second P, best covered, first; one of each letter even past `count`.
+    assert [next(i for i, o in enumerate(ordered) if o is h) for h in chosen] == [9, 0, 4, 1, 3, 6, 2]
     clear = [_hypothesis("L", 3), _hypothesis("L", 3), _hypothesis("V", 2), _hypothesis("T", 2)]
-    assert detection.hypotheses_to_fit(clear, 2) == clear[:1] + clear[1:2]
-    assert detection.hypotheses_to_fit([], 6) == []
+    assert detection.hypotheses_to_fit(clear, [0.9, 0.95, 0.5, 0.8], 0.8, 2) == [clear[1], clear[3]]
+    assert detection.hypotheses_to_fit(clear, [0.9, 0.95, 0.5, 0.8], 0.8, 4) == [clear[1], clear[3], clear[0]]
 
 
 def _candidate(letter: str, score: float) -> detection._Candidate:
@@ -65,24 +68,41 @@ def _candidate(letter: str, score: float) -> detection._Candidate:
     return detection._Candidate(_hypothesis(letter, 1), fit, score - 1.0)
 
 
+def _segment(points: int) -> SimpleNamespace:
+    return SimpleNamespace(points=np.zeros((points, 3)))
+
+
 def test_the_assignment_explains_the_segment_with_no_other_letter():
     settings = detection.DetectionSettings()
     half_seen_p = [_candidate("V", 1.78), _candidate("P", 1.76)]
     true_v = [_candidate("V", 1.75)]
-    chosen = detection._assign_letters([(None, half_seen_p), (None, true_v)], settings)
+    chosen = detection._assign_letters([(_segment(197), half_seen_p), (_segment(221), true_v)], settings)
     assert {i: c.hypothesis.letter for i, c in chosen.items()} == {0: "P", 1: "V"}
 
 
-@given(st.lists(st.lists(st.tuples(st.sampled_from("VLTZ"), st.floats(1.76, 2.0)), max_size=3), max_size=4))
+def test_a_fragment_does_not_take_the_letter_of_a_whole_piece():
+    # Benchmark scene 122: an A split in two; its larger part fits V and A, its fragment fits V a little better
+    # than the whole V does. The fragment stays unexplained (to be merged back into the A).
+    settings = detection.DetectionSettings()
+    entries = [(_segment(661), [_candidate("V", 1.941), _candidate("A", 1.925)]),
+               (_segment(683), [_candidate("V", 1.891)]),
+               (_segment(143), [_candidate("V", 1.911)])]
+    chosen = detection._assign_letters(entries, settings)
+    assert {i: c.hypothesis.letter for i, c in chosen.items()} == {0: "A", 1: "V"}
+
+
+@given(st.lists(st.tuples(st.integers(60, 1000),
+                          st.lists(st.tuples(st.sampled_from("VLTZ"), st.floats(1.76, 2.0)), max_size=3)),
+                max_size=4))
 def test_the_assignment_explains_as_many_segments_as_any_assignment(table):
     settings = detection.DetectionSettings()
-    entries = [(None, [_candidate(letter, score) for letter, score in row]) for row in table]
+    entries = [(_segment(points), [_candidate(letter, score) for letter, score in row]) for points, row in table]
     chosen = detection._assign_letters(entries, settings)
     letters = [c.hypothesis.letter for c in chosen.values()]
     assert len(letters) == len(set(letters))
     for index, candidate in chosen.items():
         assert any(c is candidate for c in entries[index][1])
-    options = [{letter for letter, _ in row} | {None} for row in table]
+    options = [{letter for letter, _ in row} | {None} for _, row in table]
     most = max((sum(x is not None for x in pick) for pick in itertools.product(*options)
                 if len([x for x in pick if x]) == len({x for x in pick if x})), default=0)
     assert len(chosen) == most
