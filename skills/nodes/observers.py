@@ -85,6 +85,15 @@ class CameraObserver:
         centres = pose[:3, :3] @ model.cell_centers().T + pose[:3, 3:4]
         return PieceObservation(letter, centres.T, check.fit.covariance, self.layout.cube_size)
 
+    def stray_points(self, views: list[View], filled_centres: np.ndarray, empty_centres: np.ndarray) -> np.ndarray:
+        """Surface points inside cells that should be empty and near no cube that should be filled (base frame;
+        `skills.perception.verification.stray_points`)."""
+        from skills.perception.verification import stray_points
+        from skills.perception.views import DepthView
+
+        depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
+        return stray_points(depth_views, filled_centres, empty_centres, self.layout)
+
     def check_assembly(self, views: list[View], placed: list[tuple[str, np.ndarray]]) -> list:
         """Every placed piece (letter, planned cube centres in the base frame) checked against its plan in one
         pass: `skills.perception.verification.PieceInPlace` per piece, in the given order (a piece whose planned

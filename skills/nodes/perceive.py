@@ -288,6 +288,8 @@ class Verify(_Look):
         Param("oblique", bool, True, doc="add an oblique view of the assembly to the top view"),
         Param("seen_through", float, 0.15, doc="fraction of an earlier piece's visible planned surface the views "
                                               "may see through before it counts as gone from its cells"),
+        Param("max_stray_points", int, 60, doc="surface points the views may see inside cells no placed piece "
+                                               "fills before the last placement counts as wrong"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, MAP_IO, FAILURES_IO)
 
@@ -325,6 +327,7 @@ class Verify(_Look):
             else:
                 obs = next((o for o in cell.observer.observe(views, (last.letter,)) if o.letter == last.letter), None)
             earlier = self._earlier_pieces_off(views, table_z)
+            stray = self._stray_points(views, table_z)
         except RuntimeError as exc:
             report(self, "camera_no_data", f"verification failed: {exc}", last.letter)
             return FAILURE
@@ -340,6 +343,11 @@ class Verify(_Look):
                 assembly.placed[-1] = replace(last, measured_offset=offset)
             if error > self.params["tolerance"]:
                 off.append((error, last.letter, f"piece {last.letter} is {1000 * error:.1f} mm off its cells"))
+        if stray is not None and len(stray) >= self.params["max_stray_points"]:
+            where = ", ".join(f"{1000 * v:.0f}" for v in np.median(stray, axis=0))
+            off.append((self.params["tolerance"], last.letter,
+                        f"after placing {last.letter}: {len(stray)} surface points in cells that should be empty "
+                        f"(median at {where} mm): another piece than the planned one, or a piece out of its cells"))
         if not off:
             return SUCCESS
         # One symptom per piece off its cells, worst first; the worst stays the pending one Recover handles.
@@ -347,6 +355,18 @@ class Verify(_Look):
         failures = [report(self, "misplaced", message, letter) for _, letter, message in off]
         self.read("failures").pending = failures[0]
         return FAILURE
+
+    def _stray_points(self, views, table_z: float | None) -> np.ndarray | None:
+        """The observer's surface points in the figure's cells that no placed piece should fill (None when the
+        observer cannot tell)."""
+        cell, assembly = cell_of(self), self.read("assembly")
+        stray_points = getattr(cell.observer, "stray_points", None)
+        if stray_points is None:
+            return None
+        occupied = assembly.occupied
+        filled = [assembly_point(cell.layout, c, table_z) for c in occupied]
+        empty = [assembly_point(cell.layout, c, table_z) for c in assembly.figure_cells if c not in occupied]
+        return stray_points(views, np.array(filled).reshape(-1, 3), np.array(empty).reshape(-1, 3))
 
     def _earlier_pieces_off(self, views, table_z: float | None) -> list[tuple[float, str, str]]:
         """(how far, letter, message) for each piece placed before the last that is no longer in its cells:

@@ -298,6 +298,40 @@ def check_assembly(
     return out
 
 
+def stray_points(
+    views: Sequence[DepthView], filled_centres: np.ndarray, empty_centres: np.ndarray,
+    layout: CellLayout = DEFAULT_LAYOUT, inset: float = 0.3, core_margin: float = 0.003,
+    explained_margin: float = 0.005, stride: int = 2,
+) -> np.ndarray:
+    """Matter where no placed piece should be: the views' surface points, pushed `inset` cubes along their rays
+    into what they are the surface of, that fall in the core (a cube less `core_margin` a side) of a cell
+    that should be empty and near no cube that should be filled (within half a cube and `explained_margin`).
+    Centres and the result are base-frame (m). Verify checked only that the planned cells were filled, so a P
+    placed as a V passed with its fourth cube in a cell planned for a later piece (trial seeds 20185, 30246)."""
+    empty = np.asarray(empty_centres, dtype=float).reshape(-1, 3)
+    filled = np.asarray(filled_centres, dtype=float).reshape(-1, 3)
+    if not len(empty):
+        return np.zeros((0, 3))
+    s = layout.cube_size
+    core = s / 2 - core_margin
+    low, high = empty.min(axis=0) - core, empty.max(axis=0) + core
+    stray = []
+    for view in views:
+        points, _, camera = view_points(view, stride)
+        rays = points - camera
+        pushed = points + inset * s * rays / np.linalg.norm(rays, axis=1, keepdims=True)
+        pushed = pushed[np.all((pushed >= low) & (pushed <= high), axis=1)]
+        if not len(pushed):
+            continue
+        in_core = np.zeros(len(pushed), dtype=bool)
+        for centre in empty:
+            in_core |= np.all(np.abs(pushed - centre) <= core, axis=1)
+        for centre in filled:
+            in_core &= ~np.all(np.abs(pushed - centre) <= s / 2 + explained_margin, axis=1)
+        stray.append(pushed[in_core])
+    return np.concatenate(stray) if stray else np.zeros((0, 3))
+
+
 def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], tolerance: float = 0.005,
                       subsample: int = 3, along_normal: bool = False) -> tuple[int, int]:
     """Render and compare: of the model points (at `pose`) each view should see (in its image, facing it), how
