@@ -45,6 +45,7 @@ class Remedy(enum.Enum):
     TAKE_OUT = "take_out"
     CLEAR_STAND = "clear_stand"  # the piece on the regrasp stand goes back to the table (the stand dead end)
     CLEAR_FOOTPRINT = "clear_footprint"  # a piece lying in the assembly's footprint goes to the staging area
+    RELOCATE = "relocate"  # a piece no motion can be planned for where it lies goes to another staging spot
     OTHER_PLACEMENT = "other_placement"
     WAIT_AND_RETRY = "wait_and_retry"  # an operator stop: wait until motion is allowed again, then go on
     WAIT_FOR_OPERATOR = "wait_for_operator"

@@ -8,6 +8,9 @@ the staging area first.
 Design: the piece is gripped top-down where it rests on the stand (its own best grasp run, nothing around it
 on the stand) and set down in the same orientation on a free staging spot with take_out.py's steps, so the
 normal cycle then plans it from the table like any other piece (a flip later if it needs one).
+The same steps relocate a piece that no motion can be planned for where it lies (every flip onto the stand
+singular or out of reach, trial seed 30190: seven "no executable flip of P"): set down elsewhere, it has other
+joint solutions.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from world_model.failures import Failure, FailureCategory
 
 MAX_STAND_CLEARS = 2  # per run: a stand piece set back on the table twice and still a dead end is not the stand
 MAX_FOOTPRINT_CLEARS = 3  # per run: pieces lifted out of the assembly's footprint (each a pick and a set-down)
+MAX_RELOCATIONS = 2  # per run: pieces moved to another staging spot because nothing could be planned where they lay
 
 
 def wants_stand_cleared(failure: Failure, stand_letter: str | None, clears_so_far: int) -> bool:
@@ -77,3 +81,21 @@ def stand_clears_so_far(remedies) -> int:
 def footprint_clears_so_far(remedies) -> int:
     """How many times this run chose to clear the assembly's footprint (from world.failures.remedies)."""
     return sum(1 for _, _, remedy in remedies if remedy == Remedy.CLEAR_FOOTPRINT.value)
+
+
+def wants_relocation(failure: Failure, history: Sequence[Failure], on_table: Sequence[str],
+                     relocations_so_far: int) -> bool:
+    """Whether to move the failing piece to another staging spot: a planning failure (no IK, singular,
+    collision) of a piece lying on the table, the second such failure of that piece in a row of the run's
+    history, within MAX_RELOCATIONS. Choosing another placement first is cheaper; repeated, the rest is the cause."""
+    if failure.category is not FailureCategory.PLANNING or failure.piece not in on_table:
+        return False
+    if relocations_so_far >= MAX_RELOCATIONS:
+        return False
+    same = [f for f in history if f.piece == failure.piece]
+    return bool(same) and same[-1].category is FailureCategory.PLANNING
+
+
+def relocations_so_far(remedies) -> int:
+    """How many times this run chose to relocate a piece (from world.failures.remedies)."""
+    return sum(1 for _, _, remedy in remedies if remedy == Remedy.RELOCATE.value)

@@ -23,9 +23,11 @@ from skills.nodes.choose import relaxations, stand_piece, table_grids
 from skills.nodes.clear_stand import (
     footprint_clears_so_far,
     pieces_in_footprint,
+    relocations_so_far,
     stand_clear_plan,
     stand_clears_so_far,
     wants_footprint_cleared,
+    wants_relocation,
     wants_stand_cleared,
 )
 from skills.nodes.geometry import top_down_pose
@@ -140,6 +142,13 @@ class Recover(StatefulAction):
             self.remedy = Remedy.CLEAR_FOOTPRINT
             self.stand_queue = list(in_footprint)
             backtrack = False
+        on_table = [k for k in grids if k != on_stand_now and k not in in_footprint]
+        if (self.remedy not in (Remedy.CLEAR_STAND, Remedy.CLEAR_FOOTPRINT) and len(failures.remedies) + 1 <= budget.per_run
+                and wants_relocation(failure, earlier, on_table, relocations_so_far(failures.remedies))):
+            # Before giving up on a piece: set down elsewhere, its motions have other joint solutions.
+            self.remedy = Remedy.RELOCATE
+            self.stand_queue = [failure.piece]
+            backtrack = False
         if backtrack:
             # A dead end (no placement of what is left works): undo as many of the last placements as it takes
             # for a full build from the rests seen now (not just the last one: its placement was often forced)
@@ -236,18 +245,21 @@ class Recover(StatefulAction):
         plan = None if grid is None else stand_clear_plan(letter, grid)
         if plan is None:
             return
-        spot = self._staging_spot(cell, letter)
+        # A relocated piece goes away from where it lies as well: the point is a new rest.
+        spot = self._staging_spot(cell, letter, away_from_itself=self.remedy is Remedy.RELOCATE)
         steps = self._reachable_steps(cell, plan, spot, floor)
         if steps is None:
             return
         self.taking_out = (letter, set_down_centres(plan, spot, floor), True)
         self.runner = StepRunner(cell, steps, self.clock.now())
 
-    def _staging_spot(self, cell, letter: str) -> tuple[float, float]:
-        """The free staging spot farthest from every other piece believed on the table."""
+    def _staging_spot(self, cell, letter: str, away_from_itself: bool = False) -> tuple[float, float]:
+        """The free staging spot farthest from every other piece believed on the table (and from `letter`
+        itself with `away_from_itself`)."""
         pieces = self.read("pieces")
         known = [e.cube_centres[:, :2] for k, e in pieces.estimates.items()
-                 if e.location is PieceLocation.ON_TABLE and k != letter and len(e.cube_centres)]
+                 if e.location is PieceLocation.ON_TABLE and (k != letter or away_from_itself)
+                 and len(e.cube_centres)]
         occupied = np.concatenate(known) if known else np.zeros((0, 2))
         return free_spot(cell.layout.staging, occupied, margin=0.06)
 

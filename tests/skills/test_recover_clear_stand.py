@@ -12,12 +12,15 @@ from skills.nodes.cell import MotionSettings
 from skills.nodes.choose import stand_piece, table_grids
 from skills.nodes.clear_stand import (
     MAX_FOOTPRINT_CLEARS,
+    MAX_RELOCATIONS,
     MAX_STAND_CLEARS,
     footprint_clears_so_far,
     pieces_in_footprint,
+    relocations_so_far,
     stand_clear_plan,
     stand_clears_so_far,
     wants_footprint_cleared,
+    wants_relocation,
     wants_stand_cleared,
 )
 from skills.nodes.geometry import RestingGrid
@@ -130,3 +133,20 @@ def test_the_footprint_is_cleared_after_blocking_failures_only_and_at_most_three
     assert not wants_footprint_cleared(stop, ["L"], 0) and not wants_footprint_cleared(slip, ["L"], 0)
     remedies = [(1.0, "planning/collision", Remedy.CLEAR_FOOTPRINT.value), (2.0, "planning/collision", "take_out")]
     assert footprint_clears_so_far(remedies) == 1 and stand_clears_so_far(remedies) == 0
+
+
+def test_a_piece_is_relocated_after_its_second_planning_failure_in_a_row_and_at_most_twice_per_run():
+    flip = Failure(2.0, FailureCategory.PLANNING, "singularity", "root/plan_grasp", "no executable flip of P", "P")
+    earlier_flip = Failure(1.0, FailureCategory.PLANNING, "singularity", "root/plan_grasp", "no flip of P", "P")
+    slip = Failure(1.5, FailureCategory.GRASP, "slip", "root/place", "left the gripper", "P")
+    other = Failure(1.5, FailureCategory.PLANNING, "no_ik", "root/plan_grasp", "no ik", "T")
+    # Seed 30190: the second "no executable flip of P" in a row moves P (once choosing another placement failed).
+    assert wants_relocation(flip, [earlier_flip], ["P", "T"], 0)
+    assert wants_relocation(flip, [earlier_flip, other], ["P", "T"], MAX_RELOCATIONS - 1)
+    assert not wants_relocation(flip, [], ["P"], 0)
+    assert not wants_relocation(flip, [earlier_flip, slip], ["P"], 0)  # the last try of P failed otherwise
+    assert not wants_relocation(flip, [earlier_flip], ["T"], 0)  # P is not lying on the table
+    assert not wants_relocation(flip, [earlier_flip], ["P"], MAX_RELOCATIONS)
+    assert not wants_relocation(slip, [earlier_flip], ["P"], 0)
+    remedies = [(1.0, "planning/singularity", Remedy.RELOCATE.value), (2.0, "planning/collision", "take_out")]
+    assert relocations_so_far(remedies) == 1 and footprint_clears_so_far(remedies) == 0
