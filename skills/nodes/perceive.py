@@ -343,7 +343,10 @@ class Verify(_Look):
                 assembly.placed[-1] = replace(last, measured_offset=offset)
             if error > self.params["tolerance"]:
                 off.append((error, last.letter, f"piece {last.letter} is {1000 * error:.1f} mm off its cells"))
-        if stray is not None and len(stray) >= self.params["max_stray_points"]:
+        # One symptom per piece: a piece already found off its cells leaves stray points too, and a second
+        # `misplaced` would spend its take-out budget twice (seed 30124's Z, on top of its neighbours).
+        if (stray is not None and len(stray) >= self.params["max_stray_points"]
+                and all(letter != last.letter for _, letter, _ in off)):
             where = ", ".join(f"{1000 * v:.0f}" for v in np.median(stray, axis=0))
             off.append((self.params["tolerance"], last.letter,
                         f"after placing {last.letter}: {len(stray)} surface points in cells that should be empty "

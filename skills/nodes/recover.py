@@ -9,7 +9,8 @@ and the fingers have room, sets each down on the staging area and un-places it i
 dead end (no legal placement while a piece sits on the regrasp stand) sets the stand piece back on the table
 (`skills/nodes/clear_stand.py`) with the same set-down steps, before undoing any placement; a piece seen lying in
 the assembly's footprint (not placed) is lifted out to the staging area the same way after a planning, sequence or
-motion failure (`clear_footprint`). A Verify that finds several pieces off gets all of them taken out.
+motion failure (`clear_footprint`), and a piece on the table that no motion could be planned for twice in a row is
+set down on another staging spot (`relocate`). A Verify that finds several pieces off gets all of them taken out.
 """
 
 from __future__ import annotations

@@ -2,6 +2,7 @@
 cells after its own check is reported `misplaced` with its letter, while the pieces still in place are not.
 Ground truth only sets the scene up."""
 
+import numpy as np
 import pytest
 from assembly_scene import build_assembly as build_scene
 
@@ -34,3 +35,30 @@ def test_verify_reports_an_earlier_piece_knocked_out_of_the_assembly(knocked):
     assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", plan[knocked][0])]
     assert "placed earlier" in misplaced[0].message and "see through" in misplaced[0].message
     assert run.world.failures.pending is misplaced[0]
+
+
+def test_a_piece_in_cells_planned_empty_fails_the_last_placement():
+    # The fourth piece is in the simulator but not in the world model: its cubes are matter where no placed piece
+    # should be (as the fourth cube of a P placed as a V, trial seed 30246), blamed on the last placement.
+    run, plan, _ = build_scene()
+    run.world.assembly.placed.pop()
+    report = execute(run)
+    misplaced = [f for f in run.world.failures.history if f.source.endswith("verify")]
+    assert not report.success
+    assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", plan[2][0])]
+    assert "should be empty" in misplaced[0].message
+
+
+def test_a_piece_off_its_cells_is_one_symptom_not_two(monkeypatch):
+    # A last piece off its cells leaves stray matter in cells planned empty too (trial seed 30124's Z on its
+    # neighbours' tops: 9.2 mm off and 875 stray points): one `misplaced`, or it would spend its take-out budget
+    # twice. Here the observer finds no fit of the last piece and reports stray points.
+    run, plan = build_assembly(None)
+    observer = type(run.cell.observer)
+    monkeypatch.setattr(observer, "observe_placed", lambda self, views, letter, planned, others: None)
+    monkeypatch.setattr(observer, "stray_points", lambda self, views, filled, empty: np.zeros((500, 3)))
+    report = execute(run)
+    misplaced = [f for f in run.world.failures.history if f.source.endswith("verify")]
+    assert not report.success
+    assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", plan[3][0])]
+    assert "not seen" in misplaced[0].message
