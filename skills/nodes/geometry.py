@@ -28,7 +28,7 @@ QUARTER_TURNS = (
 )
 HOUSING_BELOW_TCP = RG2.flange_to_tcp - RG2.body_size[2]  # m from the TCP up to the housing's underside
 HOUSING_MARGIN = 0.005
-PLACE_GAP = 0.002  # m of extra spacing per cell; 1.2 mm let +-2 % cubes with ~1 mm pose errors catch a neighbour (seeds 5002-5033)
+PLACE_GAP = 0.003  # m of extra spacing per cell; 1.2 mm let +-2 % cubes with ~1 mm pose errors catch a neighbour (seeds 5002-5033), 2 mm a Z sandwiched between two neighbours (seeds 30124-30287: 6 of 10 such failures succeed at 3 mm)
 # Fingertips reach RG2.pad_length / 2 below the TCP; gripping this much higher clears the 10 mm fixture by 2 mm.
 FIXTURE_LIFT = 0.0095
 # Cells (Chebyshev distance in the table plane) from the piece within which a blocked cell can be under the
@@ -194,7 +194,7 @@ def assembly_point(layout: CellLayout, cell: np.ndarray, table_z: float | None =
 
 
 CLEARANCE_MARGIN = PLACE_GAP  # m: the face gap a placement keeps to each placed neighbour when it can
-MAX_CELL_ERROR = 0.003  # m: farthest a shifted piece's planned cube centre may sit from its cell (Verify takes 6)
+MAX_CELL_ERROR = 1.5 * PLACE_GAP  # m: farthest a shifted planned cube centre may sit off its cell (Verify takes 6). Centring alone puts an L's corner 1.25 gaps off; a 3 mm bound with the 3 mm gap forced shifts that closed a neighbour's gap to 0
 
 
 def planned_centres(layout: CellLayout, cells: Iterable[Cell], table_z: float | None = None,

@@ -90,7 +90,10 @@ def test_path_check_is_sound_against_dense_sampling(a, b):
     SCENE.set_cell_contents()
     SCENE.set_held(None)
     check, n = _assert_path_check_sound(qa, qb, 0.02, 400)
-    assert check.checks <= n + 1
+    # About as many checks as the dense sampling, not more: where the 5 mm bound on a far link's travel is the
+    # tighter one, the subdivision can take a few more (377 against 374 samples for 0,0,0,-2,2,0 -> 0,1.5,0,-0.375,1.5,0,
+    # found by hypothesis in session 7).
+    assert check.checks <= 1.02 * n + 1
 
 
 def test_sweep_radii_bound_every_primitive_corner():

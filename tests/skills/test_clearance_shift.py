@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from skills.nodes.geometry import (
     CLEARANCE_MARGIN,
     MAX_CELL_ERROR,
+    PLACE_GAP,
     assembly_point,
     clearance_shift,
     planned_centres,
@@ -41,21 +42,23 @@ def test_a_free_piece_stays_centred():
 
 
 def test_a_tight_neighbour_on_one_side_gets_the_margin():
-    # An L along x with a foot at (2, 1); a V beside it: centred, V's (1, 1) is 1.2 mm from L's foot (2, 1).
+    # An L along x with a foot at (2, 1); a V beside it: centred, V's (1, 1) is closer to L's foot (2, 1) than the
+    # margin (1.75 mm with the 3 mm gap; 1.2 mm with 2 mm).
     l_cells = [(0, 0, 0), (1, 0, 0), (2, 0, 0), (2, 1, 0)]
     v_cells = [(1, 1, 0), (1, 2, 0), (0, 2, 0)]
     owner = dict(zip(l_cells, planned_centres(LAYOUT, l_cells), strict=True))
     centred = min(gaps_along(0, v_cells, planned_centres(LAYOUT, v_cells), owner))
     shift = clearance_shift(LAYOUT, v_cells, [(l_cells, (0.0, 0.0))])
     shifted = min(gaps_along(0, v_cells, planned_centres(LAYOUT, v_cells, None, shift), owner))
-    assert centred < 0.0013
+    assert centred < CLEARANCE_MARGIN - 0.001
     assert abs(shifted - CLEARANCE_MARGIN) < 1e-9
     assert shift[1] == 0.0  # nothing to clear along y beyond the margin the centring already gives
 
 
 def test_a_piece_between_two_neighbours_gets_equal_gaps():
     # Two bars along y set down 2.5 mm and 0.5 mm towards the slot between them: centred, the bar between them
-    # would have -0.5 mm on one side and 1.5 mm on the other; the slot is narrower than two margins.
+    # would have PLACE_GAP - 2.5 mm on one side and PLACE_GAP - 0.5 mm on the other; the slot is narrower than two
+    # margins, so both gaps become PLACE_GAP - 1.5 mm.
     left, right = [(0, 1, 1), (0, 2, 1)], [(2, 1, 1), (2, 2, 1)]
     placed = [(left, (0.0025, 0.0)), (right, (-0.0005, 0.0))]
     target = [(1, 1, 1), (1, 2, 1)]
@@ -63,7 +66,7 @@ def test_a_piece_between_two_neighbours_gets_equal_gaps():
     owner = {c: x for cells, s in placed for c, x in zip(cells, planned_centres(LAYOUT, cells, None, s), strict=True)}
     gaps = gaps_along(0, target, planned_centres(LAYOUT, target, None, shift), owner)
     assert max(gaps) - min(gaps) < 1e-9
-    assert abs(min(gaps) - 0.0005) < 1e-9
+    assert abs(min(gaps) - (PLACE_GAP - 0.0015)) < 1e-9
     assert abs(shift[0] - 0.001) < 1e-9
 
 
