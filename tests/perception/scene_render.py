@@ -242,3 +242,19 @@ def random_partial_assembly(
             placements.append((letter, orientation, anchor))
             filled |= cells
     return placements
+
+
+def verify_views(pieces: list[PlacedPiece], seed: int) -> list[DepthView]:
+    """Verify's two views of an assembly scene (skills.nodes.perceive.Verify): from above, and tilted 35 deg from
+    the robot's side, aimed a cube above the table at the figure's centre column."""
+    from skills.nodes.perceive import VERIFY_AZIMUTHS
+    from skills.perception.viewpoints import inspection_poses
+
+    s = DEFAULT_LAYOUT.cube_size
+    centre = np.array([*DEFAULT_LAYOUT.cell_center((1, 1, 1))[:2], DEFAULT_LAYOUT.table_height + s])
+    rng = np.random.default_rng(seed)
+    renderer = SceneRenderer(Scene(pieces))
+    try:
+        return [renderer.view(pose, rng) for pose in inspection_poses(centre, 2, 0.45, 35.0, VERIFY_AZIMUTHS)]
+    finally:
+        renderer.close()

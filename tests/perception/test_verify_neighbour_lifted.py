@@ -8,31 +8,17 @@ from hypothesis import strategies as st
 from scene_render import (
     PALETTE,
     PlacedPiece,
-    Scene,
-    SceneRenderer,
     placed_cells,
     placed_pose,
     random_partial_assembly,
+    verify_views,
 )
 
-from skills.nodes.perceive import VERIFY_AZIMUTHS
 from skills.perception.verification import check_placement, nearer_own_cubes
-from skills.perception.viewpoints import inspection_poses
 from world_model.cell_layout import DEFAULT_LAYOUT
 
 S = DEFAULT_LAYOUT.cube_size
-CENTRE = np.array([*DEFAULT_LAYOUT.cell_center((1, 1, 1))[:2], DEFAULT_LAYOUT.table_height + S])
 LIFT = 0.0015  # m: how high the earlier pieces sit
-
-
-def verify_views(pieces, seed):
-    # Verify's two views (skills.nodes.perceive.Verify): from above, and tilted 35 deg from the robot's side.
-    rng = np.random.default_rng(seed)
-    renderer = SceneRenderer(Scene(pieces))
-    try:
-        return [renderer.view(pose, rng) for pose in inspection_poses(CENTRE, 2, 0.45, 35.0, VERIFY_AZIMUTHS)]
-    finally:
-        renderer.close()
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -6,37 +6,24 @@ import pytest
 from scene_render import (
     PALETTE,
     PlacedPiece,
-    Scene,
-    SceneRenderer,
     figure_frame,
     placed_cells,
     placed_pose,
     random_partial_assembly,
+    verify_views,
 )
 
-from skills.nodes.perceive import VERIFY_AZIMUTHS
 from skills.perception.rigid import apply
 from skills.perception.verification import stray_points
-from skills.perception.viewpoints import inspection_poses
 from world_model.cell_layout import DEFAULT_LAYOUT
 
 S = DEFAULT_LAYOUT.cube_size
-CENTRE = np.array([*DEFAULT_LAYOUT.cell_center((1, 1, 1))[:2], DEFAULT_LAYOUT.table_height + S])
 CUBE_CELLS = [(x, y, z) for x in range(3) for y in range(3) for z in range(3)]
 
 
 def centres(cells) -> np.ndarray:
     # The renderer's figure: cells a cube apart from the figure frame's corner.
     return apply(figure_frame(), (np.asarray(sorted(cells), dtype=float).reshape(-1, 3) + 0.5) * S)
-
-
-def verify_views(pieces, seed):
-    rng = np.random.default_rng(seed)
-    renderer = SceneRenderer(Scene(pieces))
-    try:
-        return [renderer.view(pose, rng) for pose in inspection_poses(CENTRE, 2, 0.45, 35.0, VERIFY_AZIMUTHS)]
-    finally:
-        renderer.close()
 
 
 def scene(seed, count=4):
