@@ -28,7 +28,7 @@ QUARTER_TURNS = (
 )
 HOUSING_BELOW_TCP = RG2.flange_to_tcp - RG2.body_size[2]  # m from the TCP up to the housing's underside
 HOUSING_MARGIN = 0.005
-PLACE_GAP = 0.003  # m of extra spacing per cell; 1.2 mm let +-2 % cubes with ~1 mm pose errors catch a neighbour (seeds 5002-5033), 2 mm a Z sandwiched between two neighbours (seeds 30124-30287: 6 of 10 such failures succeed at 3 mm)
+PLACE_GAP = 0.003  # m of extra spacing per cell; 1.2 mm let +-2 % cubes with ~1 mm pose errors catch a neighbour (seeds 5002-5033), 2 mm a Z sandwiched between two neighbours (8 such failing seeds 30124-30295: 4 succeed at 3 mm, one trial each)
 # Fingertips reach RG2.pad_length / 2 below the TCP; gripping this much higher clears the 10 mm fixture by 2 mm.
 FIXTURE_LIFT = 0.0095
 # Cells (Chebyshev distance in the table plane) from the piece within which a blocked cell can be under the

@@ -42,9 +42,8 @@ class CameraObserver:
         from dataclasses import replace
 
         from skills.perception.detection import detect_pieces
-        from skills.perception.views import DepthView
 
-        depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
+        depth_views = _depth_views(views)
         settings = self.settings
         if placed_centres is not None:
             settings = replace(self.settings, excluded_areas=(),
@@ -67,13 +66,11 @@ class CameraObserver:
         """The piece just placed, registered from its planned cube centres (base frame) with the table, the
         fixture and the other placed pieces masked out; None when too little of it is seen to fit."""
         from skills.perception.verification import check_placement
-        from skills.perception.views import DepthView
-
         model = self.models[letter]
         planned = planned_pose(model.cell_centers(), np.asarray(planned_centres, dtype=float))
         if planned is None:
             return None
-        depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
+        depth_views = _depth_views(views)
         try:
             check = check_placement(depth_views, letter, planned, layout=self.layout, seed=self.seed,
                                     other_centres=other_centres)
@@ -89,9 +86,8 @@ class CameraObserver:
         """Surface points inside cells that should be empty and near no cube that should be filled (base frame;
         `skills.perception.verification.stray_points`)."""
         from skills.perception.verification import stray_points
-        from skills.perception.views import DepthView
 
-        depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
+        depth_views = _depth_views(views)
         return stray_points(depth_views, filled_centres, empty_centres, self.layout)
 
     def check_assembly(self, views: list[View], placed: list[tuple[str, np.ndarray]]) -> list:
@@ -99,14 +95,12 @@ class CameraObserver:
         pass: `skills.perception.verification.PieceInPlace` per piece, in the given order (a piece whose planned
         centres fit no lattice rotation is left out)."""
         from skills.perception.verification import check_assembly
-        from skills.perception.views import DepthView
-
         poses = []
         for letter, centres in placed:
             pose = planned_pose(self.models[letter].cell_centers(), np.asarray(centres, dtype=float))
             if pose is not None:
                 poses.append((letter, pose))
-        depth_views = [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
+        depth_views = _depth_views(views)
         try:
             return check_assembly(depth_views, poses, layout=self.layout, seed=self.seed)
         except (ValueError, RuntimeError):
@@ -165,6 +159,13 @@ def planned_pose(model_centres: np.ndarray, target_centres: np.ndarray) -> np.nd
     pose = np.eye(4)
     pose[:3, :3], pose[:3, 3] = best, centre
     return pose
+
+
+def _depth_views(views: list[View]):
+    """The skills' views as perception's DepthViews (the same arrays, no copies)."""
+    from skills.perception.views import DepthView
+
+    return [DepthView(v.frame.depth, v.frame.rgb, _intrinsics(v), v.camera_to_base) for v in views]
 
 
 def _intrinsics(view: View):
