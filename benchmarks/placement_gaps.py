@@ -1,5 +1,6 @@
 """Benchmark: the planned face gaps an insertion leaves to its placed neighbours (and to the fixture), with every
-piece centred on its cells vs moved by `skills.nodes.geometry.clearance_shift`.
+piece centred on its cells vs moved by `skills.nodes.clearance.clearance_shift` (with the placed neighbours only,
+and with the rest of the build as well).
 
 Over the Soma cube's 240 solutions (up to rotation and reflection), each built in `--orders` random bottom-up
 orders, every placement that has a face neighbour gives its smallest planned gap (nominal 25 mm cubes on the
@@ -8,7 +9,9 @@ catches a neighbour's edge. Also prints the largest planned cube-centre error ag
 tolerance is 6 mm).
 
 Usage: .venv/bin/python benchmarks/placement_gaps.py [--orders 3] [--seed 0]
-Last line: `gaps <= 1 mm: centred <a>% vs clearance shift <b>% of <n> placements`.
+Lookahead knows the whole build order (the shipped PlanGrasp passes the completion its planner found, which later
+choices may leave). Last line: `gaps <= 1 mm: centred <a>% vs clearance shift <b>% vs lookahead <c>% of <n>
+placements`.
 """
 
 from __future__ import annotations
@@ -36,17 +39,20 @@ def smallest_gaps(layout, target, centres, owner) -> float | None:
     return min(gaps) if gaps else None
 
 
-def build(layout, pieces, order, balanced: bool) -> tuple[list[float], float]:
-    """Place `pieces` (cell lists) in `order`; the smallest gap of each placement with a neighbour, and the
-    largest planned cube error against the cells (m)."""
-    from skills.nodes.geometry import assembly_point, clearance_shift, planned_centres
+def build(layout, pieces, order, mode: str) -> tuple[list[float], float]:
+    """Place `pieces` (cell lists) in `order` ("centred", "clearance shift" with the placed neighbours only, or
+    "lookahead": also leaving room for the pieces still to come); the smallest gap of each placement with a
+    neighbour, and the largest planned cube error against the cells (m)."""
+    from skills.nodes.clearance import clearance_shift
+    from skills.nodes.geometry import assembly_point, planned_centres
 
     owner: dict = {}
     placed = []
     out, worst = [], 0.0
-    for index in order:
+    for step, index in enumerate(order):
         cells = pieces[index]
-        shift = clearance_shift(layout, cells, placed) if balanced else np.zeros(2)
+        future = [pieces[i] for i in order[step + 1:]] if mode == "lookahead" else []
+        shift = np.zeros(2) if mode == "centred" else clearance_shift(layout, cells, placed, future=future)
         centres = planned_centres(layout, cells, None, shift)
         gap = smallest_gaps(layout, cells, centres, owner)
         if gap is not None:
@@ -73,17 +79,16 @@ def main(argv: list[str] | None = None) -> int:
 
     board = board_of(CUBE.cells)
     solutions = [to_solution(board, ids) for ids in solution_ids(board, up_to="rotation+reflection")]
-    rng = np.random.default_rng(args.seed)
     rows = {}
-    for name, balanced in (("centred", False), ("clearance shift", True)):
+    for name in ("centred", "clearance shift", "lookahead"):
         gaps, worst = [], 0.0
-        order_rng = np.random.default_rng(rng.integers(1 << 31))
+        order_rng = np.random.default_rng(args.seed)  # the same orders for every mode
         for solution in solutions:
             pieces = [[tuple(int(v) for v in c) for c in p.cells] for p in solution]
             for _ in range(args.orders):
                 keys = order_rng.random(len(pieces))
                 order = sorted(range(len(pieces)), key=lambda i: (min(c[2] for c in pieces[i]), keys[i]))
-                got, w = build(DEFAULT_LAYOUT, pieces, order, balanced)
+                got, w = build(DEFAULT_LAYOUT, pieces, order, name)
                 gaps += got
                 worst = max(worst, w)
         rows[name] = (np.array(gaps) * 1000, worst * 1000)
@@ -93,9 +98,9 @@ def main(argv: list[str] | None = None) -> int:
     for name, (g, worst) in rows.items():
         print(f"{name:16s} {len(g):6d} {np.mean(g <= 1e-6):7.1%} {np.mean(g <= 0.5):7.1%} {np.mean(g <= 1.0):7.1%} "
               f"{np.mean(g <= 1.5):7.1%} {np.median(g):7.2f} {worst:13.2f}")
-    (c, _), (b, _) = rows["centred"], rows["clearance shift"]
+    (c, _), (b, _), (a, _) = rows["centred"], rows["clearance shift"], rows["lookahead"]
     print(f"gaps <= 1 mm: centred {100 * np.mean(c <= 1.0):.1f}% vs clearance shift {100 * np.mean(b <= 1.0):.1f}% "
-          f"of {len(b)} placements")
+          f"vs lookahead {100 * np.mean(a <= 1.0):.1f}% of {len(b)} placements")
     return 0
 
 

@@ -193,7 +193,6 @@ def assembly_point(layout: CellLayout, cell: np.ndarray, table_z: float | None =
     return corner + pitch * (np.asarray(cell, dtype=float) + 0.5)
 
 
-CLEARANCE_MARGIN = PLACE_GAP  # m: the face gap a placement keeps to each placed neighbour when it can
 MAX_CELL_ERROR = 1.5 * PLACE_GAP  # m: farthest a shifted planned cube centre may sit off its cell (Verify takes 6). Centring alone puts an L's corner 1.25 gaps off; a 3 mm bound with the 3 mm gap forced shifts that closed a neighbour's gap to 0
 
 
@@ -207,53 +206,6 @@ def planned_centres(layout: CellLayout, cells: Iterable[Cell], table_z: float | 
     centres[:, 2] = points[:, 2]
     centres[:, :2] += np.asarray(list(shift), dtype=float)
     return centres
-
-
-def clearance_shift(layout: CellLayout, target: Iterable[Cell],
-                    placed: Iterable[tuple[Iterable[Cell], Iterable[float]]],
-                    table_z: float | None = None) -> np.ndarray:
-    """The in-plane shift (m) of a centred placement that keeps its face gaps to the placed pieces (given as
-    (cells, their own shift)) and to the fixture at CLEARANCE_MARGIN where it can, else balances the gaps on both
-    sides; no planned cube moves more than MAX_CELL_ERROR off its cell.
-
-    A rigid piece centred on cells PLACE_GAP wider apart than its cubes leaves PLACE_GAP times the difference of
-    the two centroids to a neighbour: 1 mm or less in 40 % of the placements with a neighbour, less than the
-    0.5-1.5 mm a pick is off; over the 240 cube solutions in random build orders this shift leaves 1 mm or less
-    in 10 % (benchmarks/placement_gaps.py)."""
-    target = [tuple(int(v) for v in c) for c in target]
-    s = layout.cube_size
-    mine = planned_centres(layout, target, table_z)
-    cells_error = mine - np.array([assembly_point(layout, c, table_z) for c in target])
-    owner: dict[Cell, np.ndarray] = {}
-    for cells, shift in placed:
-        cells = [tuple(int(v) for v in c) for c in cells]
-        for c, centre in zip(cells, planned_centres(layout, cells, table_z, shift), strict=True):
-            owner[c] = centre
-    fixture_face = np.asarray(layout.assembly_origin[:2], dtype=float)
-    out = np.zeros(2)
-    for k in (0, 1):
-        low, high = [], []  # the shift must be >= each low bound, <= each high bound, for a zero gap
-        for c, centre in zip(target, mine, strict=True):
-            for sign in (-1, 1):
-                n = list(c)
-                n[k] += sign
-                other = owner.get(tuple(n))
-                if other is not None:
-                    gap = sign * (other[k] - centre[k]) - s
-                    (high if sign > 0 else low).append(gap if sign > 0 else -gap)
-            if c[2] == 0 and c[k] == 0 and layout.fixture_height > 0:
-                low.append(-(centre[k] - s / 2 - fixture_face[k]))
-        lo, hi = max(low, default=-math.inf), min(high, default=math.inf)
-        if lo + CLEARANCE_MARGIN <= hi - CLEARANCE_MARGIN:
-            shift = min(max(0.0, lo + CLEARANCE_MARGIN), hi - CLEARANCE_MARGIN)
-        elif low and high:
-            shift = (lo + hi) / 2
-        else:
-            shift = lo + CLEARANCE_MARGIN if low else hi - CLEARANCE_MARGIN
-        bound_low = float(np.max(-MAX_CELL_ERROR - cells_error[:, k]))
-        bound_high = float(np.min(MAX_CELL_ERROR - cells_error[:, k]))
-        out[k] = min(max(shift, bound_low), bound_high) if bound_low <= bound_high else 0.0
-    return out
 
 
 def measured_offset(layout: CellLayout, cells: Iterable[Cell], shift: Iterable[float], measured: np.ndarray,
@@ -366,7 +318,7 @@ def plan_transfers(grid: RestingGrid, target_cells: Iterable[Cell], occupied: fr
     """Every top-down transfer of a resting piece onto `target_cells` of the figure (best grasp first); empty
     when the placement needs a rotation a top-down grasp cannot give, or no grasp leaves the fingers room.
     `table_z` is the height of the table the assembly stands on (default: what the piece rests on); `shift`
-    (m, in the table plane) moves the place off the centred one (`clearance_shift`)."""
+    (m, in the table plane) moves the place off the centred one (`skills.nodes.clearance.clearance_shift`)."""
     target = tuple(sorted(tuple(int(v) for v in c) for c in target_cells))
     found = _matching_runs(grid, target, occupied, layout)
     if found is None:

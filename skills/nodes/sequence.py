@@ -185,3 +185,25 @@ def undo_depth(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapp
         if plan_sequence(figure_cells, kept, trial, layout, unknown=frozenset(unknown) - {k for k, _ in removed}):
             return depth
     return None
+
+
+def completion_after(figure_cells: Iterable[Cell], placed: Iterable[Step], step: Step,
+                     grids: Mapping[str, RestingGrid], layout: CellLayout,
+                     unknown: frozenset[str] = frozenset()) -> list[Step]:
+    """The steps after `step` of an executable completion that starts with it (the pieces' rests as seen, else
+    every other piece's rest doubted), for the clearance shift to leave room for; empty when none is found."""
+    placed = [(k, tuple(sorted(c))) for k, c in placed]
+    step = (step[0], tuple(sorted(tuple(int(v) for v in c) for c in step[1])))
+    board = board_of(tuple(figure_cells))
+    occupied = frozenset(c for _, cells in placed for c in cells)
+    others = frozenset(k for k in grids if k != step[0])
+    for doubted in (frozenset(unknown), frozenset(unknown) | others):
+        known = {k: g for k, g in grids.items() if k not in doubted}
+        for rest in candidate_solutions(figure_cells, placed, known, layout, doubted):
+            if step not in rest:
+                continue
+            order = _order([step, *[s for s in rest if s != step]], occupied, board, known, layout, frozenset(),
+                           unknown=doubted)
+            if order is not None and order[0] == step:
+                return order[1:]
+    return []

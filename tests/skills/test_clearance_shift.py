@@ -7,14 +7,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from skills.nodes.geometry import (
-    CLEARANCE_MARGIN,
-    MAX_CELL_ERROR,
-    PLACE_GAP,
-    assembly_point,
-    clearance_shift,
-    planned_centres,
-)
+from skills.nodes.clearance import CLEARANCE_MARGIN, clearance_shift
+from skills.nodes.geometry import MAX_CELL_ERROR, PLACE_GAP, assembly_point, planned_centres
 from world_model.cell_layout import DEFAULT_LAYOUT as LAYOUT
 from world_model.puzzle.board import board_of
 from world_model.puzzle.figure import CUBE

@@ -1,0 +1,92 @@
+"""The clearance shift with the rest of the build: interlocked pieces in one layer keep room for each other when the
+earlier ones are shifted with the later ones in view (cube seeds 40107, 40279, 40284 failed three times on a Z
+between a B and an L, each centred as it came)."""
+
+from __future__ import annotations
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from skills.nodes.clearance import clearance_shift
+from skills.nodes.geometry import planned_centres
+from world_model.cell_layout import DEFAULT_LAYOUT as LAYOUT
+from world_model.puzzle.board import board_of
+from world_model.puzzle.figure import CUBE
+from world_model.puzzle.solver import solution_ids, to_solution
+
+SOLUTIONS = [[[tuple(int(v) for v in c) for c in p.cells] for p in to_solution(board_of(CUBE.cells), ids)]
+             for ids in solution_ids(board_of(CUBE.cells), up_to="rotation+reflection")]
+
+# The build of seeds 40107, 40279 and 40284 (the DQN's order), from their logs.
+SEED_40107 = [
+    [(0, 2, 0), (1, 1, 0), (1, 2, 0)],  # V
+    [(0, 0, 0), (0, 1, 0), (0, 1, 1), (1, 0, 0)],  # B
+    [(2, 0, 0), (2, 0, 1), (2, 1, 0), (2, 2, 0)],  # L
+    [(0, 0, 1), (1, 0, 1), (1, 1, 1), (2, 1, 1)],  # Z, whose two notches hold B's and L's upper cubes
+    [(1, 2, 1), (2, 1, 2), (2, 2, 1), (2, 2, 2)],  # A
+    [(0, 1, 2), (0, 2, 1), (0, 2, 2), (1, 2, 2)],  # P
+    [(0, 0, 2), (1, 0, 2), (1, 1, 2), (2, 0, 2)],  # T
+]
+
+
+def smallest_gap(target, centres, owner) -> float:
+    """The smallest horizontal face gap (m) from a piece's planned cubes to the placed ones (owner: cell -> centre)."""
+    gaps = []
+    for c, centre in zip(target, centres, strict=True):
+        for k in (0, 1):
+            for sign in (-1, 1):
+                n = list(c)
+                n[k] += sign
+                if tuple(n) in owner:
+                    gaps.append(sign * (owner[tuple(n)][k] - centre[k]) - LAYOUT.cube_size)
+    return min(gaps, default=float("inf"))
+
+
+def build(pieces, lookahead: bool) -> list[float]:
+    """Each placement's smallest gap when `pieces` are placed in order, with or without the rest in view."""
+    placed, owner, out = [], {}, []
+    for i, cells in enumerate(pieces):
+        shift = clearance_shift(LAYOUT, cells, placed, future=pieces[i + 1:] if lookahead else ())
+        centres = planned_centres(LAYOUT, cells, None, shift)
+        out.append(smallest_gap(cells, centres, owner))
+        placed.append((cells, shift))
+        owner.update(zip(cells, centres, strict=True))
+    return out
+
+
+def test_the_interlocked_z_has_room_only_with_the_rest_in_view():
+    greedy, ahead = build(SEED_40107, False), build(SEED_40107, True)
+    assert greedy[3] < 0.0  # Z overlaps L (-0.4 mm planned): no room at all
+    assert ahead[3] > 0.0014  # 1.5 mm: V, placed first and centred, leaves the chain L < Z < B < V no more
+    assert min(ahead[1:]) > 0.001
+
+
+def test_without_a_future_the_shift_is_the_single_piece_rule():
+    cells = SEED_40107[3]
+    placed = [(p, (0.0, 0.0)) for p in SEED_40107[:3]]
+    assert (clearance_shift(LAYOUT, cells, placed) == clearance_shift(LAYOUT, cells, placed, future=[])).all()
+
+
+@given(st.integers(0, len(SOLUTIONS) - 1), st.randoms(use_true_random=False))
+def test_with_the_whole_build_in_view_every_gap_is_over_a_millimetre(index, rnd):
+    pieces = SOLUTIONS[index]
+    order = sorted(pieces, key=lambda p: (min(c[2] for c in p), rnd.random()))
+    assert min(build(order, True)[1:]) > 0.001
+
+
+def test_a_completion_fills_the_figure_after_the_step():
+    import numpy as np
+
+    from skills.nodes.geometry import RestingGrid
+    from skills.nodes.sequence import completion_after
+    from world_model.puzzle.rotations import normalize
+
+    placed = [("V", tuple(SEED_40107[0]))]
+    step = ("B", tuple(SEED_40107[1]))
+    letters = "VBLZAPT"
+    grids = {k: RestingGrid(0.0, np.zeros(3), normalize(cells), LAYOUT.cube_size)
+             for k, cells in zip(letters, SEED_40107, strict=True) if k != "V"}
+    rest = completion_after(CUBE.cells, placed, step, grids, LAYOUT)
+    assert sorted(k for k, _ in rest) == sorted("LZAPT")
+    filled = {c for _, cells in [*placed, step, *rest] for c in cells}
+    assert filled == set(CUBE.cells)
