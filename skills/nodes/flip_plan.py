@@ -29,6 +29,8 @@ FLIP_APPROACH = 0.06  # m the set-down is approached from straight above
 STAND_CLEAR_HEIGHT = 0.10  # m above the stand's top the TCP ends after a flip
 RETRACT_MARGIN = 0.015  # m the fingertips clear the piece's far face after the retract
 LIFT_CLEARANCE = 0.08  # m the carried piece's lowest point keeps above the table pieces while tilting
+TILT_ABOVE_ASSEMBLY = 0.015  # m the carried piece keeps above the assembly's cubes while tilting over it
+TILT_RAISES = (0.0, 0.04, 0.08)  # m: higher lifts tried when the tilt over the assembly is not clear
 JOINT_SAMPLES = 24
 _CUBE = 0.025  # m: only for the grid's yaw, which does not depend on it
 
@@ -79,17 +81,44 @@ def _grid_rotation(centres: np.ndarray) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def _above_assembly(contents: FlipScene) -> dict[str, CubeSet]:
+    """A layer of cubes TILT_ABOVE_ASSEMBLY over the assembly's, for the tilting move: its joint path dips
+    ~5 cm below its ends, and a piece that grazed a placed piece's top edge in the check (held cubes are
+    modelled a little small) knocked it out in the simulator (cube seeds 40005, 40177)."""
+    if not len(contents.assembly_cubes):
+        return {}
+    return {"above_assembly": CubeSet(np.asarray(contents.assembly_cubes) + [0.0, 0.0, TILT_ABOVE_ASSEMBLY])}
+
+
 def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarray, q_now: np.ndarray,
               scene_contents: FlipScene, letter: str, table_z: float, flips_left: int) -> tuple[GraspPlan | None, str]:
     """A GraspPlan (kind 'flip') for one flip of the piece with cube centres `centres`, or (None, symptom)."""
+    motion = cell.motion
+    pick = flip_pick_tcp(grid, flip)
+    support_z = float(grid.origin[2]) - grid.cube_size / 2
+    # High enough that the piece, turned anywhere about the TCP, passes over every resting piece.
+    reach = float(np.max(np.linalg.norm(centres - pick[:3, 3], axis=1))) + grid.cube_size
+    lowest = max(support_z + motion.transport_height, table_z + 0.075 + reach + 0.01, pick[2, 3] + 0.04)
+    code = "no_ik"
+    for extra in TILT_RAISES:
+        plan, code = _plan_flip_from(cell, grid, flip, centres, q_now, scene_contents, letter, table_z, flips_left,
+                                     lowest + extra)
+        if plan is not None:
+            return plan, ""
+        if code != "collision":
+            break  # only a collision (the tilt over the assembly) can clear higher up
+    return None, code
+
+
+def _plan_flip_from(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarray, q_now: np.ndarray,
+                    scene_contents: FlipScene, letter: str, table_z: float, flips_left: int,
+                    clear_z: float) -> tuple[GraspPlan | None, str]:
+    """plan_flip with the pick's approach and lift at `clear_z`."""
     kin, layout, motion = cell.kin(), cell.layout, cell.motion
     stand = layout.regrasp_stand
     scene = cell.collision_scene()
     pick = flip_pick_tcp(grid, flip)
     support_z = float(grid.origin[2]) - grid.cube_size / 2
-    # High enough that the piece, turned anywhere about the TCP, passes over every resting piece.
-    reach = float(np.max(np.linalg.norm(centres - pick[:3, 3], axis=1))) + grid.cube_size
-    clear_z = max(support_z + motion.transport_height, table_z + 0.075 + reach + 0.01, pick[2, 3] + 0.04)
     held_in_tcp = (centres - pick[:3, 3]) @ pick[:3, :3]
     half_open = min(flip.run.width / 2 + motion.finger_clearance, 0.055)
     half_closed = flip.run.width / 2
@@ -135,7 +164,7 @@ def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarra
                 rise = straight_line(kin, back.joints[-1], up)
                 if not rise.ok or not _guard_ok(cell, rise.joints):
                     continue
-                set_scene(scene, layout, scene_contents)
+                set_scene(scene, layout, scene_contents, _above_assembly(scene_contents))
                 scene.set_held(held_in_tcp)
                 # The lift is straight up from where the piece rests (it touches its support there).
                 carried = np.vstack([transport, lower.joints[1:]])

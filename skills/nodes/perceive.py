@@ -130,6 +130,8 @@ class Perceive(_Look):
         Param("min_pieces", int, 1, doc="FAILURE when fewer pieces still to place are seen"),
         Param("search", bool, True, doc="when pieces are missing, also look around the assembly and the regrasp area"),
         Param("oblique_views", int, 2, doc="oblique views of the staging area taken one by one while pieces are missing"),
+        Param("first_look_obliques", bool, True, doc="before the first placement, take the first oblique view even "
+              "when every piece is seen"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, PIECES_IO, ASSEMBLY_IN, MAP_IO, PLAN_IO, FAILURES_IO)
 
@@ -183,6 +185,8 @@ class Perceive(_Look):
             self._obliques = list(self._oblique_poses())
             if self.read("pieces").at(PieceLocation.ON_STAND):
                 self._planned += [(stand, False), (self._stand_oblique(), True)]
+            if self.params["first_look_obliques"] and not self.read("assembly").placed and self._obliques:
+                self._planned.append((self._obliques.pop(0), True))
         if self._planned:
             return self._planned.pop(0)
         missing: set[str] = set()

@@ -28,12 +28,13 @@ CASES: dict[str, tuple[dict, dict[str, int], list[str]]] = {
     # A 1 cm / 5 deg error on the first capture: on this layout the first transfer still succeeds (measured;
     # before the pick clearance check a finger landed on the piece here), so nothing is recorded.
     "pose_noise": ({"when": {"event": "capture", "count": 1}}, {}, []),
-    "ik_error": ({"when": {"event": "move_joint", "count": 2}}, {"planning/no_ik": 1}, ["other_placement"]),
-    "driver_error": ({"when": {"event": "move_joint", "count": 3}}, {"execution/driver_error": 1}, ["re_perceive"]),
-    "arm_timeout": ({"when": {"event": "move_joint", "count": 3}, "params": {"duration": 3.0}},
+    # Joint moves: the first look's top and oblique views, then the pick's approach (the 3rd).
+    "ik_error": ({"when": {"event": "move_joint", "count": 3}}, {"planning/no_ik": 1}, ["other_placement"]),
+    "driver_error": ({"when": {"event": "move_joint", "count": 4}}, {"execution/driver_error": 1}, ["re_perceive"]),
+    "arm_timeout": ({"when": {"event": "move_joint", "count": 4}, "params": {"duration": 3.0}},
                     {"grasp/miss": 1}, ["re_grasp"]),
     "knocked_piece": ({"when": 1.0}, {}, []),
-    "operator_stop": ({"when": {"event": "move_joint", "count": 3}, "params": {"duration": 4.0}},
+    "operator_stop": ({"when": {"event": "move_joint", "count": 4}, "params": {"duration": 4.0}},
                       {"execution/stop": 2}, ["wait_and_retry", "wait_and_retry"]),
 }
 

@@ -22,11 +22,11 @@ log:
 faults:
   - {when: {event: capture, count: 1, after: grip}, fault: camera_blackout}
   - {when: {event: grip, count: 1}, fault: failed_grasp}
-  - {when: {event: transport, count: 2, delay: 0.3}, fault: grasp_slip}
+  - {when: {event: transport, count: 4, delay: 0.3}, fault: grasp_slip}
   - {when: {event: capture, count: 3, after: grip}, fault: missed_detection}
   - {when: {event: capture, count: 6, after: grip}, fault: swapped_detection}
   - {when: {event: capture, count: 9, after: grip}, fault: pose_noise}
-  - {when: {event: move_joint, count: 20}, fault: ik_error}
+  - {when: {event: move_joint, count: 16}, fault: ik_error}  # the first pick's approach, after the first look's two views
   - {when: {event: move_joint, count: 26}, fault: driver_error}
   - {when: {event: move_joint, count: 34}, fault: arm_timeout, params: {duration: 3.0}}
   - {when: 60.0, fault: knocked_piece}
