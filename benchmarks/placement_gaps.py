@@ -23,19 +23,9 @@ import numpy as np
 
 def smallest_gaps(layout, target, centres, owner) -> float | None:
     """The smallest horizontal face gap (m) of a piece's planned cubes to the placed cubes and the fixture."""
-    s = layout.cube_size
-    face = np.asarray(layout.assembly_origin[:2], dtype=float)
-    gaps = []
-    for c, centre in zip(target, centres, strict=True):
-        for k in (0, 1):
-            for sign in (-1, 1):
-                n = list(c)
-                n[k] += sign
-                other = owner.get(tuple(n))
-                if other is not None:
-                    gaps.append(sign * (other[k] - centre[k]) - s)
-            if c[2] == 0 and c[k] == 0:
-                gaps.append(centre[k] - s / 2 - face[k])
+    from skills.nodes.clearance import face_gaps
+
+    gaps = face_gaps(layout, target, centres, owner, fixture=True)
     return min(gaps) if gaps else None
 
 

@@ -141,3 +141,23 @@ def clearance_shift(layout: CellLayout, target: Iterable[Cell],
         # A tight slot is a point up to the bisection's precision: its middle, not the end nearer centred.
         out[k] = (low + high) / 2 if high - low < 1e-6 else min(max(0.0, low), high)
     return out
+
+
+def face_gaps(layout: CellLayout, target: Iterable[Cell], centres: np.ndarray, owner: dict[Cell, np.ndarray],
+              axes: Sequence[int] = (0, 1), fixture: bool = False) -> list[float]:
+    """The horizontal face gaps (m) along `axes` from a piece's planned cube `centres` (one per target cell) to
+    the neighbouring cubes in `owner` (cell -> centre), and with `fixture` to the fixture's faces."""
+    s = layout.cube_size
+    face = np.asarray(layout.assembly_origin[:2], dtype=float)
+    gaps = []
+    for c, centre in zip(_cells(target), centres, strict=True):
+        for k in axes:
+            for sign in (-1, 1):
+                n = list(c)
+                n[k] += sign
+                other = owner.get(tuple(n))
+                if other is not None:
+                    gaps.append(float(sign * (other[k] - centre[k]) - s))
+            if fixture and c[2] == 0 and c[k] == 0:
+                gaps.append(float(centre[k] - s / 2 - face[k]))
+    return gaps

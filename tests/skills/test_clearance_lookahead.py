@@ -7,7 +7,7 @@ from __future__ import annotations
 from hypothesis import given
 from hypothesis import strategies as st
 
-from skills.nodes.clearance import clearance_shift
+from skills.nodes.clearance import clearance_shift, face_gaps
 from skills.nodes.geometry import planned_centres
 from world_model.cell_layout import DEFAULT_LAYOUT as LAYOUT
 from world_model.puzzle.board import board_of
@@ -31,15 +31,7 @@ SEED_40107 = [
 
 def smallest_gap(target, centres, owner) -> float:
     """The smallest horizontal face gap (m) from a piece's planned cubes to the placed ones (owner: cell -> centre)."""
-    gaps = []
-    for c, centre in zip(target, centres, strict=True):
-        for k in (0, 1):
-            for sign in (-1, 1):
-                n = list(c)
-                n[k] += sign
-                if tuple(n) in owner:
-                    gaps.append(sign * (owner[tuple(n)][k] - centre[k]) - LAYOUT.cube_size)
-    return min(gaps, default=float("inf"))
+    return min(face_gaps(LAYOUT, target, centres, owner), default=float("inf"))
 
 
 def build(pieces, lookahead: bool) -> list[float]:

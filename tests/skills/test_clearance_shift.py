@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from skills.nodes.clearance import CLEARANCE_MARGIN, clearance_shift
+from skills.nodes.clearance import CLEARANCE_MARGIN, clearance_shift, face_gaps
 from skills.nodes.geometry import MAX_CELL_ERROR, PLACE_GAP, assembly_point, planned_centres
 from world_model.cell_layout import DEFAULT_LAYOUT as LAYOUT
 from world_model.puzzle.board import board_of
@@ -20,14 +20,7 @@ SOLUTIONS = [[[tuple(int(v) for v in c) for c in p.cells] for p in to_solution(b
 
 def gaps_along(axis: int, target, centres, owner) -> list[float]:
     """Face gaps (m) along `axis` from the target's planned cubes to the neighbours' (owner: cell -> centre)."""
-    out = []
-    for c, centre in zip(target, centres, strict=True):
-        for sign in (-1, 1):
-            n = list(c)
-            n[axis] += sign
-            if tuple(n) in owner:
-                out.append(sign * (owner[tuple(n)][axis] - centre[axis]) - LAYOUT.cube_size)
-    return out
+    return face_gaps(LAYOUT, target, centres, owner, axes=(axis,))
 
 
 def test_a_free_piece_stays_centred():
