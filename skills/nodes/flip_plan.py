@@ -92,7 +92,8 @@ def _above_assembly(contents: FlipScene) -> dict[str, CubeSet]:
 
 def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarray, q_now: np.ndarray,
               scene_contents: FlipScene, letter: str, table_z: float, flips_left: int) -> tuple[GraspPlan | None, str]:
-    """A GraspPlan (kind 'flip') for one flip of the piece with cube centres `centres`, or (None, symptom)."""
+    """A GraspPlan (kind 'flip') for one flip of the piece with cube centres `centres`, or (None, symptom); the lift is
+    raised by TILT_RAISES while only a collision stops it."""
     motion = cell.motion
     pick = flip_pick_tcp(grid, flip)
     support_z = float(grid.origin[2]) - grid.cube_size / 2
@@ -102,7 +103,7 @@ def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarra
     code = "no_ik"
     for extra in TILT_RAISES:
         plan, code = _plan_flip_from(cell, grid, flip, centres, q_now, scene_contents, letter, table_z, flips_left,
-                                     lowest + extra)
+                                     pick, support_z, lowest + extra)
         if plan is not None:
             return plan, ""
         if code != "collision":
@@ -111,14 +112,12 @@ def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarra
 
 
 def _plan_flip_from(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarray, q_now: np.ndarray,
-                    scene_contents: FlipScene, letter: str, table_z: float, flips_left: int,
-                    clear_z: float) -> tuple[GraspPlan | None, str]:
-    """plan_flip with the pick's approach and lift at `clear_z`."""
+                    scene_contents: FlipScene, letter: str, table_z: float, flips_left: int, pick: np.ndarray,
+                    support_z: float, clear_z: float) -> tuple[GraspPlan | None, str]:
+    """plan_flip from the pick TCP `pick` of a piece resting at `support_z`, its approach and lift at `clear_z`."""
     kin, layout, motion = cell.kin(), cell.layout, cell.motion
     stand = layout.regrasp_stand
     scene = cell.collision_scene()
-    pick = flip_pick_tcp(grid, flip)
-    support_z = float(grid.origin[2]) - grid.cube_size / 2
     held_in_tcp = (centres - pick[:3, 3]) @ pick[:3, :3]
     half_open = min(flip.run.width / 2 + motion.finger_clearance, 0.055)
     half_closed = flip.run.width / 2
