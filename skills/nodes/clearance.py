@@ -8,9 +8,10 @@ a bisection finds the largest gap. With the rest of the build (`future`) as free
 leaves room for them: three rigid pieces interlocked in one layer (a Z whose two notches hold a B and an L
 placed before it, cube seeds 40107, 40279, 40284) have no room at all when each is centred as it comes.
 
-Design: two stages. First the largest gap every pair can keep (capped at CLEARANCE_MARGIN); then, holding the
-others to that, the largest the target's own pairs can keep; among the shifts that give both, the one nearest
-the centred place.
+Design: Bellman-Ford is written out here (a few dozen edges on at most 8 nodes, ~120 runs per placement): the
+loop costs about what building a sparse matrix for scipy.sparse.csgraph.bellman_ford would, per run. Two
+stages: first the largest gap every pair can keep (capped at CLEARANCE_MARGIN); then, holding the others to
+that, the largest the target's own pairs can keep; among the shifts that give both, the one nearest centred.
 """
 
 from __future__ import annotations
