@@ -42,6 +42,14 @@ def stand_piece(grids: dict[str, RestingGrid], layout, table_z: float) -> str | 
     return next((k for k, g in sorted(grids.items()) if on_stand(g, layout, table_z)), None)
 
 
+def unseen_letters(assembly: AssemblySection, grids: dict[str, RestingGrid]) -> frozenset[str]:
+    """The pieces still to place that are not seen resting (planned as `unknown`)."""
+    from world_model.puzzle.pieces import PIECE_LETTERS
+
+    placed = set(assembly.placed_letters)
+    return frozenset(k for k in PIECE_LETTERS if k not in placed and k not in grids)
+
+
 def relaxations(assembly: AssemblySection, grids: dict[str, RestingGrid], first: str | None,
                 rejected: set | frozenset = frozenset()) -> list[tuple[frozenset[str], str | None, bool, frozenset]]:
     """(unknown letters, first letter, direct first step, vetoed first steps) to plan with, strictest first:
@@ -50,10 +58,7 @@ def relaxations(assembly: AssemblySection, grids: dict[str, RestingGrid], first:
     first by a direct transfer (the stand is taken, so no flip) while the stand piece waits; last, all of
     these again without the rejected placements (a rejection was planned from a rest the piece may have left;
     trying it again costs a plan, the per-piece budget bounds it)."""
-    from world_model.puzzle.pieces import PIECE_LETTERS
-
-    placed = set(assembly.placed_letters)
-    missing = frozenset(k for k in PIECE_LETTERS if k not in placed and k not in grids)
+    missing = unseen_letters(assembly, grids)
     variants = [(missing, first, False), *((missing | {k}, first, False) for k in sorted(grids) if k != first)]
     if first is not None:
         variants.append((missing, None, True))

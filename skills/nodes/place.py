@@ -10,7 +10,7 @@ import numpy as np
 
 from skills.motion.singularity_guard import violations
 from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, PIECES_IO, PLAN_IO, cell_of, report
-from skills.nodes.choose import RESTING, table_grids
+from skills.nodes.choose import RESTING, table_grids, unseen_letters
 from skills.nodes.clearance import clearance_shift
 from skills.nodes.flip_plan import FlipScene, pick_is_clear, plan_flip
 from skills.nodes.flips import on_stand, transfer_chains
@@ -24,7 +24,6 @@ from skills.nodes.sequence import completion_after
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal
 from skills.nodes.transfer_check import TransferMotion, check_transfer
 from trees.engine import Condition, Param, Port, StatefulAction, Status, SyncAction, register_node
-from world_model.puzzle.pieces import PIECE_LETTERS
 from world_model.robot.tooling import RG2
 from world_model.state import GraspPlan, PieceLocation, PlacedPiece
 
@@ -99,9 +98,8 @@ class PlanGrasp(SyncAction):
             return self._plan_flip(cell, plan, grid, chains, table_z)
         # Room for the rest of the build too: pieces interlocked in a layer have none when each is centred as it
         # comes (a Z between a B and an L, cube seeds 40107, 40279, 40284).
-        missing = frozenset(k for k in PIECE_LETTERS if k not in grids and k not in assembly.placed_letters)
         future = completion_after(assembly.figure_cells, [(p.letter, p.cells) for p in assembly.placed],
-                                  (choice.letter, choice.cells), grids, cell.layout, missing)
+                                  (choice.letter, choice.cells), grids, cell.layout, unseen_letters(assembly, grids))
         shift = clearance_shift(cell.layout, choice.cells, neighbour_shifts(assembly.placed), table_z,
                                 future=[cells for _, cells in future])
         transfers = plan_transfers(grid, choice.cells, assembly.occupied, cell.layout, table_z=table_z, shift=shift)

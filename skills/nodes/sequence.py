@@ -92,6 +92,14 @@ def _order(steps: list[Step], occupied: frozenset[Cell], board, grids: Mapping[s
     return dfs(0, occupied)
 
 
+def _order_from(start: Step, rest: list[Step], occupied: frozenset[Cell], board, grids: Mapping[str, RestingGrid],
+                layout: CellLayout, unknown: frozenset[str], direct_first: bool = False) -> list[Step] | None:
+    """An executable order of the steps of `rest` that begins with `start`, or None."""
+    order = _order([start, *[s for s in rest if s != start]], occupied, board, grids, layout, frozenset(),
+                   unknown=unknown, direct_first=direct_first)
+    return order if order is not None and order[0] == start else None
+
+
 def candidate_solutions(figure_cells: Iterable[Cell], placed: Iterable[Step],
                         grids: Mapping[str, RestingGrid], layout: CellLayout | None = None,
                         unknown: frozenset[str] = frozenset()) -> list[list[Step]]:
@@ -158,9 +166,7 @@ def first_steps(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Map
         starts = [s for s in rest if s not in found and s not in veto and first_letter in (None, s[0])
                   and s[0] not in unknown]
         for start in starts:
-            order = _order([start, *[s for s in rest if s != start]], occupied, board, grids, layout, frozenset(),
-                           unknown=unknown, direct_first=direct_first)
-            if order is not None and order[0] == start:
+            if _order_from(start, rest, occupied, board, grids, layout, unknown, direct_first) is not None:
                 found[start] = None
         examined += 1
         if examined >= limit:
@@ -202,8 +208,7 @@ def completion_after(figure_cells: Iterable[Cell], placed: Iterable[Step], step:
         for rest in candidate_solutions(figure_cells, placed, known, layout, doubted):
             if step not in rest:
                 continue
-            order = _order([step, *[s for s in rest if s != step]], occupied, board, known, layout, frozenset(),
-                           unknown=doubted)
-            if order is not None and order[0] == step:
+            order = _order_from(step, rest, occupied, board, known, layout, doubted)
+            if order is not None:
                 return order[1:]
     return []
