@@ -46,6 +46,7 @@ class Remedy(enum.Enum):
     CLEAR_STAND = "clear_stand"  # the piece on the regrasp stand goes back to the table (the stand dead end)
     CLEAR_FOOTPRINT = "clear_footprint"  # a piece lying in the assembly's footprint goes to the staging area
     RELOCATE = "relocate"  # a piece no motion can be planned for where it lies goes to another staging spot
+    RIGHT = "right_piece"  # a piece resting tilted is gripped across its level axis and set down square
     OTHER_PLACEMENT = "other_placement"
     WAIT_AND_RETRY = "wait_and_retry"  # an operator stop: wait until motion is allowed again, then go on
     WAIT_FOR_OPERATOR = "wait_for_operator"

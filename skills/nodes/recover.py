@@ -31,8 +31,17 @@ from skills.nodes.clear_stand import (
     wants_relocation,
     wants_stand_cleared,
 )
+from skills.nodes.flip_plan import pick_is_clear
 from skills.nodes.geometry import top_down_pose
 from skills.nodes.observers import assembly_area
+from skills.nodes.place import flip_scene
+from skills.nodes.righting import (
+    righting_plans,
+    rightings_so_far,
+    tilted_letters,
+    turning_plans,
+    wants_righting,
+)
 from skills.nodes.sequence import undo_depth
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal, yaw_of
 from skills.nodes.take_out import (
@@ -129,14 +138,21 @@ class Recover(StatefulAction):
         backtrack = bool(undo)
         on_stand_now = stand_piece(grids, cell.layout, cell.layout.table_height)
         self.stand_queue: list[str] = []
-        if (wants_stand_cleared(failure, on_stand_now, stand_clears_so_far(failures.remedies))
+        tilted = tilted_letters(self.read("pieces").estimates, grids)
+        if (wants_righting(failure, tilted, rightings_so_far(failures.remedies))
+                and len(failures.remedies) + 1 <= budget.per_run):
+            # A tilted piece is only ever planned as doubted, which never goes next: square it first.
+            self.remedy = Remedy.RIGHT
+            self.stand_queue = [tilted[0]]
+            backtrack = False
+        elif (wants_stand_cleared(failure, on_stand_now, stand_clears_so_far(failures.remedies))
                 and len(failures.remedies) + 1 <= budget.per_run):
             # Cheaper than undoing a placement, and the chooser already tried letting the stand piece wait.
             self.remedy = Remedy.CLEAR_STAND
             self.stand_queue = [on_stand_now]
             backtrack = False
         in_footprint = pieces_in_footprint(grids, assembly.placed_letters, assembly_area(cell.layout))
-        if (self.remedy is not Remedy.CLEAR_STAND and len(failures.remedies) + 1 <= budget.per_run
+        if (self.remedy not in (Remedy.CLEAR_STAND, Remedy.RIGHT) and len(failures.remedies) + 1 <= budget.per_run
                 and wants_footprint_cleared(failure, in_footprint, footprint_clears_so_far(failures.remedies))):
             # What lies in the footprint blocks the transfers around it; lifting it out comes before any other
             # remedy (the cycle then plans it from the staging area like any other piece).
@@ -144,7 +160,8 @@ class Recover(StatefulAction):
             self.stand_queue = list(in_footprint)
             backtrack = False
         on_table = [k for k in grids if k != on_stand_now and k not in in_footprint]
-        if (self.remedy not in (Remedy.CLEAR_STAND, Remedy.CLEAR_FOOTPRINT) and len(failures.remedies) + 1 <= budget.per_run
+        if (self.remedy not in (Remedy.CLEAR_STAND, Remedy.CLEAR_FOOTPRINT, Remedy.RIGHT)
+                and len(failures.remedies) + 1 <= budget.per_run
                 and wants_relocation(failure, earlier, on_table, relocations_so_far(failures.remedies))):
             # Before giving up on a piece: set down elsewhere, its motions have other joint solutions.
             self.remedy = Remedy.RELOCATE
@@ -242,15 +259,21 @@ class Recover(StatefulAction):
         pieces = self.read("pieces")
         table_z = self.read("map").table_z
         floor = cell.layout.table_height if table_z is None else table_z
-        grid = table_grids(pieces, self.read("assembly"), cell.layout.table_height).get(letter)
-        plan = None if grid is None else stand_clear_plan(letter, grid)
-        if plan is None:
-            return
-        # A relocated piece goes away from where it lies as well: the point is a new rest.
-        spot = self._staging_spot(cell, letter, away_from_itself=self.remedy is Remedy.RELOCATE)
-        steps = self._reachable_steps(cell, plan, spot, floor)
-        if steps is None:
-            return
+        if self.remedy is Remedy.RIGHT:
+            found = self._righting_steps(cell, letter, floor)
+            if found is None:
+                return
+            plan, spot, steps = found
+        else:
+            grid = table_grids(pieces, self.read("assembly"), cell.layout.table_height).get(letter)
+            plan = None if grid is None else stand_clear_plan(letter, grid)
+            if plan is None:
+                return
+            # A relocated piece goes away from where it lies as well: the point is a new rest.
+            spot = self._staging_spot(cell, letter, away_from_itself=self.remedy is Remedy.RELOCATE)
+            steps = self._reachable_steps(cell, plan, spot, floor)
+            if steps is None:
+                return
         self.taking_out = (letter, set_down_centres(plan, spot, floor), True)
         self.runner = StepRunner(cell, steps, self.clock.now())
 
@@ -263,6 +286,29 @@ class Recover(StatefulAction):
                  and len(e.cube_centres)]
         occupied = np.concatenate(known) if known else np.zeros((0, 2))
         return free_spot(cell.layout.staging, occupied, margin=0.06)
+
+    def _righting_steps(self, cell, letter: str, floor: float) -> tuple | None:
+        """(plan, spot, take-out steps) of the first righting of tilted `letter` whose pick has an IK solution
+        above it and whose open gripper at the pick touches nothing; failing that, of the first turn (a set-down
+        half round, still tilted, away from where it lies); None when there is neither."""
+        pieces, assembly = self.read("pieces"), self.read("assembly")
+        estimate = pieces.estimates.get(letter)
+        if estimate is None:
+            return None
+        scene = flip_scene(pieces, assembly, cell.layout, letter, floor)
+        q_now = cell.arm.joint_positions()
+        centres, cube = estimate.cube_centres, estimate.cube_size
+        for plans, away in ((righting_plans(letter, centres, cube, floor), False),
+                            (turning_plans(letter, centres, cube), True)):
+            spot = self._staging_spot(cell, letter, away_from_itself=away)
+            for plan in plans:
+                half_open = min(plan.transfer.width / 2 + cell.motion.finger_clearance, RG2.stroke_max / 2)
+                for flip in (False, True):
+                    steps = take_out_steps(plan, spot, floor, cell.motion, closing_flip=flip)
+                    q_above = joint_goal(cell, steps[1].tcp, q_now, any_closing_direction=False)[0]
+                    if q_above is not None and pick_is_clear(cell, steps[2].tcp, q_above, half_open, scene):
+                        return plan, spot, steps
+        return None
 
     @staticmethod
     def _reachable_steps(cell, plan, spot, floor) -> list[Step] | None:

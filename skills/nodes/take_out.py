@@ -25,13 +25,14 @@ Cell = tuple[int, int, int]
 
 @dataclass(frozen=True)
 class TakeOutPlan:
-    """How one placed piece comes out: its letter, the grasp in the assembly, its cube centres there (m) and
-    the grasp's height above the piece's lowest cube bottom (m)."""
+    """How one placed piece comes out: its letter, the grasp in the assembly, its cube centres there (m), the
+    grasp's height above the piece's lowest cube bottom (m) and a turn about the vertical at the set-down (rad)."""
 
     letter: str
     transfer: Transfer
     centres: np.ndarray
     grasp_height: float
+    set_down_turn: float = 0.0
 
 
 def _own_grid(cells: tuple[Cell, ...], cube_size: float) -> RestingGrid:
@@ -95,10 +96,12 @@ def take_out_all_order(layout: CellLayout, assembly: AssemblySection, letters: S
 
 def set_down_centres(plan: TakeOutPlan, spot_xy: tuple[float, float], table_z: float) -> np.ndarray:
     """Where the piece's cubes are after it is set down with its grasp point above `spot_xy` on the table at
-    `table_z` (the same orientation as in the assembly)."""
+    `table_z` (the orientation it has in the plan, turned by the plan's set-down turn about the grasp point)."""
     grasp = plan.transfer.place_tcp[:3, 3]
-    shift = np.array([spot_xy[0] - grasp[0], spot_xy[1] - grasp[1], table_z + plan.grasp_height - grasp[2]])
-    return plan.centres + shift
+    c, s = np.cos(plan.set_down_turn), np.sin(plan.set_down_turn)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    down = np.array([spot_xy[0], spot_xy[1], table_z + plan.grasp_height])
+    return (plan.centres - grasp) @ turn.T + down
 
 
 def take_out_steps(plan: TakeOutPlan, spot_xy: tuple[float, float], table_z: float, motion,
@@ -111,7 +114,7 @@ def take_out_steps(plan: TakeOutPlan, spot_xy: tuple[float, float], table_z: flo
     open_width = min(width + 2 * motion.finger_clearance, RG2.stroke_max)
     high = table_z + motion.transport_height
     down = top_down_pose(np.array([spot_xy[0], spot_xy[1], table_z + plan.grasp_height + motion.release_clearance]),
-                         yaw_of(grip))
+                         yaw_of(grip) + plan.set_down_turn)
     return [
         Step("open", "open", width=open_width),
         Step("above_piece", "joint", tcp=at_height(grip, high), any_closing_direction=False),
