@@ -294,6 +294,8 @@ class Verify(_Look):
                                               "may see through before it counts as gone from its cells"),
         Param("max_stray_points", int, 60, doc="surface points the views may see inside cells no placed piece "
                                                "fills before the last placement counts as wrong"),
+        Param("last_seen_through", float, 0.15, doc="fraction of the last piece's visible planned surface the views "
+                                                   "may see through before its placement counts as another piece"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, MAP_IO, FAILURES_IO)
 
@@ -330,12 +332,12 @@ class Verify(_Look):
                 obs = observe_placed(views, last.letter, expected, np.array(others).reshape(-1, 3))
             else:
                 obs = next((o for o in cell.observer.observe(views, (last.letter,)) if o.letter == last.letter), None)
-            earlier = self._earlier_pieces_off(views, table_z)
+            checks = self._assembly_checks(views, table_z)
             stray = self._stray_points(views, table_z)
         except RuntimeError as exc:
             report(self, "camera_no_data", f"verification failed: {exc}", last.letter)
             return FAILURE
-        off = list(earlier)
+        off = self._earlier_pieces_off(checks[:-1])
         if obs is None:
             off.append((float("inf"), last.letter, f"piece {last.letter} is not seen in the assembly"))
         else:
@@ -347,6 +349,13 @@ class Verify(_Look):
                 assembly.placed[-1] = replace(last, measured_offset=offset)
             if error > self.params["tolerance"]:
                 off.append((error, last.letter, f"piece {last.letter} is {1000 * error:.1f} mm off its cells"))
+            elif checks and checks[-1].out_of_place(0.0, self.params["last_seen_through"]):
+                # The fit can pass with the wrong piece in the cells when its cubes lie within the planned ones
+                # (seed 40179: a V picked as B, 20 % of B's surface seen through; right pieces showed 0-9 %).
+                off.append((self.params["tolerance"], last.letter,
+                            f"piece {last.letter} fits its cells but the views see through "
+                            f"{100 * checks[-1].seen_through_fraction:.0f} % of its visible planned surface: another "
+                            f"piece than the planned one"))
         # One symptom per piece: a piece already found off its cells leaves stray points too, and a second
         # `misplaced` would spend its take-out budget twice (seed 30124's Z, on top of its neighbours).
         if (stray is not None and len(stray) >= self.params["max_stray_points"]
@@ -375,18 +384,22 @@ class Verify(_Look):
         empty = [assembly_point(cell.layout, c, table_z) for c in assembly.figure_cells if c not in occupied]
         return stray_points(views, np.array(filled).reshape(-1, 3), np.array(empty).reshape(-1, 3))
 
-    def _earlier_pieces_off(self, views, table_z: float | None) -> list[tuple[float, str, str]]:
-        """(how far, letter, message) for each piece placed before the last that is no longer in its cells:
-        the views see through enough of its planned surface; the message gives its fit's offset when a fit
-        was possible."""
+    def _assembly_checks(self, views, table_z: float | None) -> list:
+        """check_assembly of every placed piece, the last one last (empty when the observer cannot tell)."""
         cell, assembly = cell_of(self), self.read("assembly")
         check_assembly = getattr(cell.observer, "check_assembly", None)
-        if check_assembly is None or len(assembly.placed) < 2:
+        if check_assembly is None or not assembly.placed:
             return []
         placed = [(p.letter, np.array([assembly_point(cell.layout, c, table_z) for c in p.cells]))
                   for p in assembly.placed]
+        return check_assembly(views, placed)
+
+    def _earlier_pieces_off(self, checks) -> list[tuple[float, str, str]]:
+        """(how far, letter, message) for each piece placed before the last (`checks`, check_assembly's entries
+        for them) that is no longer in its cells: the views see through enough of its planned surface; the
+        message gives its fit's offset when a fit was possible."""
         off = []
-        for check in check_assembly(views, placed)[:-1]:
+        for check in checks:
             if not check.out_of_place(self.params["tolerance"], self.params["seen_through"]):
                 continue
             how = (f"its fit is {1000 * check.worst_cube_error:.1f} mm off its cells" if check.worst_cube_error

@@ -62,3 +62,42 @@ def test_a_piece_off_its_cells_is_one_symptom_not_two(monkeypatch):
     assert not report.success
     assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", plan[3][0])]
     assert "not seen" in misplaced[0].message
+
+
+@pytest.mark.parametrize("swapped", [False, True])
+def test_another_piece_inside_the_last_pieces_cells_fails_it_although_the_fit_passes(monkeypatch, swapped):
+    # Seed 40179: a V picked as B went into B's cells, its three cubes inside B's four; the fit passed and no
+    # point was stray. Here the last piece (Z) is swapped for V in three of its cells, and the fit is made to pass
+    # (it returns the planned cubes): only the seen-through check of the last piece can tell, as it must.
+    from skills.nodes.cell import PieceObservation
+    from skills.nodes.geometry import assembly_point
+    from skills.nodes.observers import planned_pose
+    from skills.perception.piece_models import piece_model
+
+    def move(k, pose, targets, table_z, size):
+        if not swapped or k != 3:
+            return pose
+        return make_transform(pose[:3, :3], [0.30, 0.12, pose[2, 3] - targets[:, 2].min() + table_z + size / 2])
+
+    run, plan, sim = build_scene(move)
+    last = run.world.assembly.placed[-1]
+    assert last.letter == "Z"
+    truth = run.backend.ground_truth()
+    expected = np.array([assembly_point(run.cell.layout, c, truth.table_z) for c in last.cells])
+    if swapped:
+        inside = [c for c in last.cells if c != (0, 1, 2)]  # V's L-tromino; the top cube missing shows
+        size = truth.domain.pieces["V"].cube_size
+        targets = np.array([assembly_point(run.cell.layout, c, truth.table_z) for c in inside])
+        model = piece_model("V")
+        sim.set_piece_pose("V", planned_pose(model.cell_centers() * size / model.cube_size, targets))
+    observer = type(run.cell.observer)
+    monkeypatch.setattr(observer, "observe_placed", lambda self, views, letter, planned, others: PieceObservation(
+        letter, expected, np.eye(6) * 1e-6, 0.025))
+    report = execute(run)
+    misplaced = [f for f in run.world.failures.history if f.source.endswith("verify")]
+    if not swapped:
+        assert report.success, [f.message for f in misplaced]
+        return
+    assert not report.success
+    assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", "Z")]
+    assert "another piece than the planned one" in misplaced[0].message and "see through" in misplaced[0].message
