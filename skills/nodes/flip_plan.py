@@ -30,6 +30,7 @@ STAND_CLEAR_HEIGHT = 0.10  # m above the stand's top the TCP ends after a flip
 RETRACT_MARGIN = 0.015  # m the fingertips clear the piece's far face after the retract
 LIFT_CLEARANCE = 0.08  # m the carried piece's lowest point keeps above the table pieces while tilting
 TILT_ABOVE_ASSEMBLY = 0.015  # m the carried piece keeps above the assembly's cubes while tilting over it
+TILT_BESIDE_ASSEMBLY = 0.006  # m it keeps beside them, where the tilt dips past the assembly's side
 TILT_RAISES = (0.0, 0.04, 0.08)  # m: higher lifts tried when the tilt over the assembly is not clear
 JOINT_SAMPLES = 24
 _CUBE = 0.025  # m: only for the grid's yaw, which does not depend on it
@@ -82,12 +83,17 @@ def _grid_rotation(centres: np.ndarray) -> np.ndarray:
 
 
 def _above_assembly(contents: FlipScene) -> dict[str, CubeSet]:
-    """A layer of cubes TILT_ABOVE_ASSEMBLY over the assembly's, for the tilting move: its joint path dips
-    ~5 cm below its ends, and a piece that grazed a placed piece's top edge in the check (held cubes are
-    modelled a little small) knocked it out in the simulator (cube seeds 40005, 40177)."""
+    """A layer of cubes TILT_ABOVE_ASSEMBLY over the assembly's and copies TILT_BESIDE_ASSEMBLY to each side, for
+    the tilting move: its joint path dips ~5 cm below its ends, and a piece that grazed a placed piece's top edge
+    in the check (held cubes are modelled a little small) knocked it out in the simulator (cube seeds 40005,
+    40177); one that passed beside the assembly's corner below its top hit Z's side (seed 60027)."""
     if not len(contents.assembly_cubes):
         return {}
-    return {"above_assembly": CubeSet(np.asarray(contents.assembly_cubes) + [0.0, 0.0, TILT_ABOVE_ASSEMBLY])}
+    cubes = np.asarray(contents.assembly_cubes)
+    keep_out = {"above_assembly": CubeSet(cubes + [0.0, 0.0, TILT_ABOVE_ASSEMBLY])}
+    for name, shift in (("x+", (1, 0)), ("x-", (-1, 0)), ("y+", (0, 1)), ("y-", (0, -1))):
+        keep_out[f"beside_assembly_{name}"] = CubeSet(cubes + TILT_BESIDE_ASSEMBLY * np.array([*shift, 0.0]))
+    return keep_out
 
 
 def plan_flip(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.ndarray, q_now: np.ndarray,

@@ -1,7 +1,8 @@
 """A flip's tilting move passes over the assembly (the staging area and the stand lie on either side of it): its
 joint path dips below its ends, and the collision check models held cubes a little small, so plans that grazed
 a placed piece's top edge passed and knocked it out in the simulator (cube seeds 40005, 40177). The carried
-piece now keeps TILT_ABOVE_ASSEMBLY over the assembly, lifting higher where it must."""
+piece now keeps TILT_ABOVE_ASSEMBLY over the assembly and TILT_BESIDE_ASSEMBLY beside it (seed 60027: a tilt
+past the assembly's corner hit Z's side), lifting higher where it must."""
 
 from __future__ import annotations
 
@@ -66,3 +67,52 @@ def test_without_the_margin_a_plan_grazes_the_assembly(cell, monkeypatch):
     monkeypatch.setattr(flip_plan, "_above_assembly", lambda contents: {})
     clearances = [c for c in plans_over_a_full_assembly(cell) if c is not None]
     assert min(clearances) < 0.003  # 0.9 mm: what knocked placed pieces out
+
+
+def closest_approach(cell, plan, centres, assembly, cube) -> float:
+    """The smallest distance (m, fcl) between a carried cube and an assembly cube along the planned tilt."""
+    import fcl
+
+    held = (centres - plan.pick_tcp[:3, 3]) @ plan.pick_tcp[:3, :3]
+    placed = [fcl.CollisionObject(fcl.Box(cube, cube, cube), fcl.Transform(np.eye(3), c)) for c in assembly]
+    request, closest = fcl.DistanceRequest(), math.inf
+    for q in flip_plan._joint_path(plan.pick_joints, plan.place_joints):
+        tcp = cell.kin().fk(q)
+        for c in held @ tcp[:3, :3].T + tcp[:3, 3]:
+            carried = fcl.CollisionObject(fcl.Box(cube, cube, cube), fcl.Transform(tcp[:3, :3], c))
+            closest = min(closest, min(fcl.distance(carried, o, request, fcl.DistanceResult()) for o in placed))
+    return closest
+
+
+def approaches_beside_a_full_assembly(cell) -> list[float]:
+    """The closest approach (m) of each planned tilt of an L resting near the assembly's -x side (its tilts sweep
+    past the assembly's corner) to a full 3-layer assembly."""
+    layout, table_z = cell.layout, cell.layout.table_height
+    cube = layout.cube_size
+    assembly = np.array([assembly_point(layout, (x, y, z), table_z)
+                         for x in range(3) for y in range(3) for z in range(3)])
+    grid = RestingGrid(0.65, np.array([0.42, 0.38, table_z + cube / 2]), L_CELLS, cube)
+    centres = np.array([grid.world(np.array(c, dtype=float)) for c in L_CELLS])
+    scene = flip_plan.FlipScene({}, assembly, table_z)
+    approaches = []
+    for flip in stand_flips(L_CELLS, cube, layout.regrasp_stand)[:6]:
+        plan, _ = flip_plan.plan_flip(cell, grid, flip, centres, cell.arm.joint_positions(), scene, "L", table_z, 1)
+        if plan is not None:
+            approaches.append(closest_approach(cell, plan, centres, assembly, cube))
+    return approaches
+
+
+def test_every_tilt_keeps_the_margin_beside_the_assembly(cell):
+    # Seed 60027: L's tilt dipped past the assembly's corner below its top and hit Z's side (1.9 mm deep); the
+    # margin above the assembly did not cover its side.
+    approaches = approaches_beside_a_full_assembly(cell)
+    assert len(approaches) == 6
+    # Held cubes are modelled 0.5 mm small and the path is checked between samples: 1 mm of slack.
+    assert min(approaches) > flip_plan.TILT_BESIDE_ASSEMBLY - 0.001, approaches
+
+
+def test_without_the_side_margin_a_tilt_passes_the_assembly_closely(cell, monkeypatch):
+    above_only = flip_plan._above_assembly
+    monkeypatch.setattr(flip_plan, "_above_assembly",
+                        lambda contents: {"above_assembly": above_only(contents)["above_assembly"]})
+    assert min(approaches_beside_a_full_assembly(cell)) < 0.003  # 1.8 mm
