@@ -337,7 +337,7 @@ class Verify(_Look):
         except RuntimeError as exc:
             report(self, "camera_no_data", f"verification failed: {exc}", last.letter)
             return FAILURE
-        off = self._earlier_pieces_off(checks[:-1])
+        off: list[tuple[float, str, str]] = []
         if obs is None:
             off.append((float("inf"), last.letter, f"piece {last.letter} is not seen in the assembly"))
         else:
@@ -356,6 +356,10 @@ class Verify(_Look):
                             f"piece {last.letter} fits its cells but the views see through "
                             f"{100 * checks[-1].seen_through_fraction:.0f} % of its visible planned surface: another "
                             f"piece than the planned one"))
+        # A last piece off its cells lies on or against its neighbours, whose checks then see it instead of them
+        # (seed 50104: T landed 12 mm high and B, P and Z, all within 5 mm, read "nothing of it is left"; taking
+        # them out knocked A): only a neighbour whose own fit is off counts; the next Verify sees the rest.
+        off += self._earlier_pieces_off(checks[:-1], fits_only=bool(off))
         # One symptom per piece: a piece already found off its cells leaves stray points too, and a second
         # `misplaced` would spend its take-out budget twice (seed 30124's Z, on top of its neighbours).
         if (stray is not None and len(stray) >= self.params["max_stray_points"]
@@ -394,13 +398,15 @@ class Verify(_Look):
                   for p in assembly.placed]
         return check_assembly(views, placed)
 
-    def _earlier_pieces_off(self, checks) -> list[tuple[float, str, str]]:
+    def _earlier_pieces_off(self, checks, fits_only: bool = False) -> list[tuple[float, str, str]]:
         """(how far, letter, message) for each piece placed before the last (`checks`, check_assembly's entries
         for them) that is no longer in its cells: the views see through enough of its planned surface; the
-        message gives its fit's offset when a fit was possible."""
+        message gives its fit's offset when a fit was possible (`fits_only`: only those)."""
         off = []
         for check in checks:
             if not check.out_of_place(self.params["tolerance"], self.params["seen_through"]):
+                continue
+            if fits_only and check.worst_cube_error is None:
                 continue
             how = (f"its fit is {1000 * check.worst_cube_error:.1f} mm off its cells" if check.worst_cube_error
                    is not None else "nothing of it is left within 12 mm of its cells")

@@ -101,3 +101,34 @@ def test_another_piece_inside_the_last_pieces_cells_fails_it_although_the_fit_pa
     assert not report.success
     assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", "Z")]
     assert "another piece than the planned one" in misplaced[0].message and "see through" in misplaced[0].message
+
+
+def test_a_last_piece_off_its_cells_leaves_neighbours_without_a_fit_for_the_next_verify(monkeypatch):
+    # Seed 50104: T landed 12 mm high on its neighbours; B, P and Z, all within 5 mm of their cells, read "nothing
+    # of it is left" (their checks saw T instead) and taking them out knocked A. With the last piece off, only a
+    # neighbour whose own fit is off is reported; one without a fit waits for the next Verify.
+    from skills.nodes.cell import PieceObservation
+    from skills.perception.verification import PieceInPlace
+
+    run, plan = build_assembly(None)
+    observer = type(run.cell.observer)
+    real_placed = observer.observe_placed
+
+    def last_off(self, views, letter, planned, others):
+        seen = real_placed(self, views, letter, planned, others)
+        return PieceObservation(letter, np.asarray(seen.cube_centres) + [0.0, 0.0, 0.012], seen.covariance,
+                                seen.cube_size)
+
+    def checks(self, views, placed):
+        # The first earlier piece shows no fit (as B, P and Z did), the second a fit 9 mm off; both see-through.
+        letters = [letter for letter, _ in placed]
+        out = [PieceInPlace(letters[0], None, None, 100, 100), PieceInPlace(letters[1], None, 0.009, 100, 100)]
+        return out + [PieceInPlace(k, None, 0.001, 400, 0) for k in letters[2:]]
+
+    monkeypatch.setattr(observer, "observe_placed", last_off)
+    monkeypatch.setattr(observer, "check_assembly", checks)
+    report = execute(run)
+    misplaced = [f for f in run.world.failures.history if f.source.endswith("verify")]
+    assert not report.success
+    assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", plan[3][0]), ("misaligned", plan[1][0])]
+    assert "mm off its cells" in misplaced[0].message and "fit is 9.0 mm off" in misplaced[1].message
