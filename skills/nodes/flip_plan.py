@@ -31,6 +31,9 @@ RETRACT_MARGIN = 0.015  # m the fingertips clear the piece's far face after the 
 LIFT_CLEARANCE = 0.08  # m the carried piece's lowest point keeps above the table pieces while tilting
 TILT_ABOVE_ASSEMBLY = 0.015  # m the carried piece keeps above the assembly's cubes while tilting over it
 TILT_BESIDE_ASSEMBLY = 0.006  # m it keeps beside them, where the tilt dips past the assembly's side
+# m the open gripper keeps from the other resting pieces on its way down to a pick: their estimates are 1-2 mm
+# off, and housings that passed at no margin touched a neighbour by 0.2-0.3 mm (cube seeds 60005, 60024).
+PICK_PIECE_MARGIN = 0.002
 TILT_RAISES = (0.0, 0.04, 0.08)  # m: higher lifts tried when the tilt over the assembly is not clear
 JOINT_SAMPLES = 24
 _CUBE = 0.025  # m: only for the grid's yaw, which does not depend on it
@@ -62,17 +65,17 @@ def pick_is_clear(cell: Cell, pick: np.ndarray, q_above: np.ndarray, half_open: 
     if not solutions:
         return False
     q = min((s.q for s in solutions), key=lambda q: float(np.max(np.abs(q - q_above))))
-    set_scene(scene, cell.layout, scene_contents)
+    set_scene(scene, cell.layout, scene_contents, piece_margin=PICK_PIECE_MARGIN)
     scene.set_held(None)
     return not scene.in_collision(q, half_open)
 
 
-def set_scene(scene, layout, contents: FlipScene, extra: dict | None = None) -> None:
-    """Put into the collision scene: obstacles on the table as measured (the table, stand and fixture at its height), the resting pieces,
-    the assembly and `extra` pieces."""
+def set_scene(scene, layout, contents: FlipScene, extra: dict | None = None, piece_margin: float = 0.0) -> None:
+    """Put into the collision scene: obstacles on the table as measured (the table, stand and fixture at its
+    height), the resting pieces (and `extra` pieces) grown by `piece_margin` a side, and the assembly."""
     scene.layout = replace(layout, table_height=contents.table_z)
     pieces = {k: CubeSet(v, _grid_rotation(v)) for k, v in contents.table_pieces.items()}
-    scene.set_cell_contents(dict(pieces, **(extra or {})), list(contents.assembly_cubes))
+    scene.set_cell_contents(dict(pieces, **(extra or {})), list(contents.assembly_cubes), piece_margin)
 
 
 def _grid_rotation(centres: np.ndarray) -> np.ndarray:

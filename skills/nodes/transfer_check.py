@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skills.nodes.cell import Cell
-from skills.nodes.flip_plan import FlipScene, set_scene
+from skills.nodes.flip_plan import PICK_PIECE_MARGIN, FlipScene, set_scene
 from skills.nodes.steps import at_height, line_joints
 from world_model.robot.collision_scene import CubeSet
 
@@ -63,13 +63,14 @@ def check_transfer(cell: Cell, motion: TransferMotion, contents: FlipScene) -> T
     back, why = line_joints(kin, lower[-1], at_height(motion.release, motion.retract_z))
     if back is None:
         return TransferCheck(False, "retract", f"no straight line ({why})")
-    set_scene(scene, cell.layout, contents)
+    set_scene(scene, cell.layout, contents, piece_margin=PICK_PIECE_MARGIN)
     scene.set_held(None)
     empty = (("approach", _joint_path(motion.q_start, motion.q_pick)), ("descend", down))
     for phase, path in empty:
         found = scene.check_joint_path(path, motion.half_open)
         if not found.free:
             return TransferCheck(False, phase, _contact_text(found))
+    set_scene(scene, cell.layout, contents)
     scene.set_held(motion.held_in_tcp)
     carried = (("lift", up), ("transport", _joint_path(up[-1], motion.q_place)), ("lower", lower))
     for phase, path in carried:

@@ -136,6 +136,24 @@ def test_yawed_table_piece_is_a_rotated_obstacle():
     SCENE.set_cell_contents()
 
 
+def test_a_piece_margin_grows_the_table_pieces_only():
+    from world_model.robot.collision_scene import CubeSet
+
+    tcp = KIN.fk(HOME)[:3, 3]
+    closing = KIN.fk(HOME)[:3, 0]
+    SCENE.set_held(None)
+    # 35 mm beside the TCP: 0.5 mm clear of the closed finger at no margin, touching it when grown by 2 mm
+    # (the margin the pick's descent keeps from estimated neighbours, cube seeds 60005 and 60024).
+    SCENE.set_cell_contents({"p": CubeSet(np.array([tcp + closing * 0.035]), np.eye(3))}, [], piece_margin=0.002)
+    assert any(c.other.startswith("piece:p") for c in SCENE.inspect(HOME, 0.0125)[0])
+    SCENE.set_cell_contents({"p": CubeSet(np.array([tcp + closing * 0.037]), np.eye(3))}, [], piece_margin=0.002)
+    assert not SCENE.in_collision(HOME, 0.0125)
+    # The assembly's cubes are not grown: a placed piece's neighbours touch it by design.
+    SCENE.set_cell_contents({}, [tcp + closing * 0.035], piece_margin=0.002)
+    assert not SCENE.in_collision(HOME, 0.0125)
+    SCENE.set_cell_contents()
+
+
 def test_batched_chain_fk_matches_placo():
     rng = np.random.default_rng(7)
     frames = SCENE._frames + ("tcp",)

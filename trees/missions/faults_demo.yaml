@@ -22,7 +22,7 @@ log:
 faults:
   - {when: {event: capture, count: 1, after: grip}, fault: camera_blackout}
   - {when: {event: grip, count: 1}, fault: failed_grasp}
-  - {when: {event: transport, count: 4, delay: 0.3}, fault: grasp_slip}
+  - {when: {event: transport, count: 5, delay: 0.3}, fault: grasp_slip}  # counts 3-4 fell where the slip was absorbed or cascaded
   - {when: {event: capture, count: 3, after: grip}, fault: missed_detection}
   - {when: {event: capture, count: 6, after: grip}, fault: swapped_detection}
   - {when: {event: capture, count: 9, after: grip}, fault: pose_noise}

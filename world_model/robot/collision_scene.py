@@ -191,16 +191,18 @@ class CollisionScene:
             self._fcl_cache[key] = found
         return found
 
-    def set_cell_contents(self, table_cubes: dict | None = None, assembly_cubes: list | None = None) -> None:
-        """Table, fixture, the cubes of each piece on the table ({id: CubeSet, or centres if axis-aligned})
-        and of the assembly (centres)."""
+    def set_cell_contents(self, table_cubes: dict | None = None, assembly_cubes: list | None = None,
+                          piece_margin: float = 0.0) -> None:
+        """Table, fixture, the cubes of each piece on the table ({id: CubeSet, or centres if axis-aligned}),
+        grown by `piece_margin` (m) a side, and of the assembly (centres)."""
         s = self.layout.cube_size
+        slack = CUBE_CONTACT_SLACK - piece_margin
         obstacles = layout_obstacles(self.layout)
         for piece_id, cubes in (table_cubes or {}).items():
             if isinstance(cubes, CubeSet):
-                obstacles += cube_obstacles(cubes.centers, s, f"piece:{piece_id}", rotation=cubes.rotation)
+                obstacles += cube_obstacles(cubes.centers, s, f"piece:{piece_id}", slack, cubes.rotation)
             else:
-                obstacles += cube_obstacles(cubes, s, f"piece:{piece_id}")
+                obstacles += cube_obstacles(cubes, s, f"piece:{piece_id}", slack)
         obstacles += cube_obstacles(assembly_cubes or [], s, "assembly")
         self.set_obstacles(obstacles)
 
