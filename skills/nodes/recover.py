@@ -10,7 +10,9 @@ dead end (no legal placement while a piece sits on the regrasp stand) sets the s
 (`skills/nodes/clear_stand.py`) with the same set-down steps, before undoing any placement; a piece seen lying in
 the assembly's footprint (not placed) is lifted out to the staging area the same way after a planning, sequence or
 motion failure (`clear_footprint`), and a piece on the table that no motion could be planned for twice in a row is
-set down on another staging spot (`relocate`). A Verify that finds several pieces off gets all of them taken out.
+set down on another staging spot (`relocate`). A dead end with a piece resting tilted on a slanted face of its
+hull squares it first (`skills/nodes/righting.py`, `right_piece`): gripped with the tool turned by the tilt, set
+down top-down. A Verify that finds several pieces off gets all of them taken out.
 """
 
 from __future__ import annotations
