@@ -300,10 +300,11 @@ class Recover(StatefulAction):
         scene = flip_scene(pieces, assembly, cell.layout, letter, floor)
         q_now = cell.arm.joint_positions()
         centres, cube = estimate.cube_centres, estimate.cube_size
-        for plans, away in ((righting_plans(letter, centres, cube, floor), False),
-                            (turning_plans(letter, centres, cube), True)):
+        # The turn is planned only when no righting can start where the piece lies.
+        for make_plans, away in ((lambda: righting_plans(letter, centres, cube, floor), False),
+                                 (lambda: turning_plans(letter, centres, cube), True)):
             spot = self._staging_spot(cell, letter, away_from_itself=away)
-            for plan in plans:
+            for plan in make_plans():
                 half_open = min(plan.transfer.width / 2 + cell.motion.finger_clearance, RG2.stroke_max / 2)
                 for flip in (False, True):
                     steps = take_out_steps(plan, spot, floor, cell.motion, closing_flip=flip)
