@@ -19,6 +19,7 @@ from collections.abc import Mapping
 
 import numpy as np
 from scipy.spatial import ConvexHull
+from scipy.spatial.transform import Rotation
 
 from skills.nodes.geometry import GraspRun, Transfer, resting_grid, top_down_pose
 from skills.nodes.take_out import TakeOutPlan
@@ -48,9 +49,8 @@ def tilted_letters(estimates: Mapping, letters) -> list[str]:
 
 
 def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
+    """The rotation by `angle` (rad) about the unit vector `axis`."""
+    return Rotation.from_rotvec(np.asarray(axis, dtype=float) * angle).as_matrix()
 
 
 def _turns(rotation: np.ndarray) -> list[tuple[np.ndarray, float]]:
