@@ -302,6 +302,20 @@ def _matching_runs(grid: RestingGrid, target: tuple[Cell, ...], occupied: frozen
 
 
 _FIXTURE = frozenset((x, y, 0) for x in range(-1, 4) for y in range(-1, 4) if x < 0 or y < 0)
+_FACE_STEPS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+
+
+def cells_beside_figure(cells: Iterable[Cell], figure_cells: Iterable[Cell]) -> tuple[Cell, ...]:
+    """The cells outside the figure that share a face with one of `cells`, on or above the table and clear of
+    the fixture: where a wrong piece set into `cells` shows the cube the plan does not have."""
+    figure = {tuple(int(v) for v in c) for c in figure_cells}
+    beside = set()
+    for cell in cells:
+        for step in _FACE_STEPS:
+            near = tuple(int(c) + d for c, d in zip(cell, step, strict=True))
+            if near[2] >= 0 and near not in figure and near not in _FIXTURE:
+                beside.add(near)
+    return tuple(sorted(beside))
 
 
 def has_transfer(grid: RestingGrid, target_cells: Iterable[Cell], occupied: frozenset[Cell],

@@ -21,7 +21,7 @@ from skills.nodes.base import (
     cell_of,
     report,
 )
-from skills.nodes.geometry import assembly_point, measured_offset
+from skills.nodes.geometry import assembly_point, cells_beside_figure, measured_offset
 from skills.nodes.look import camera_mounting, capture_view, update_estimates, view_tcp
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height
 from trees.engine import Param, Port, StatefulAction, Status, register_node
@@ -385,7 +385,11 @@ class Verify(_Look):
             return None
         occupied = assembly.occupied
         filled = [assembly_point(cell.layout, c, table_z) for c in occupied]
-        empty = [assembly_point(cell.layout, c, table_z) for c in assembly.figure_cells if c not in occupied]
+        # The cells beside the last piece outside the figure too: seed 70053's A, set into a V's cells with its
+        # fourth cube beyond the figure's side, passed every check.
+        beside = cells_beside_figure(assembly.placed[-1].cells, assembly.figure_cells) if assembly.placed else ()
+        empty = [assembly_point(cell.layout, c, table_z)
+                 for c in (*(c for c in assembly.figure_cells if c not in occupied), *beside)]
         return stray_points(views, np.array(filled).reshape(-1, 3), np.array(empty).reshape(-1, 3))
 
     def _assembly_checks(self, views, table_z: float | None) -> list:

@@ -258,18 +258,18 @@ def detect_pieces(
     leftover = {k: m for k, m in models.items() if k not in taken}
     if leftover and unexplained:
         # What is left may be a piece on an edge or leaning: no vertical cube axis for the column grid.
-        tilted, unexplained = _explain_tilted(unexplained, leftover, views, settings, rng)
+        tilted, unexplained = _explain_tilted(unexplained, leftover, views, settings, rng, plane)
         detections += tilted
         leftover = {k: m for k, m in leftover.items() if k not in {d.letter for d in tilted}}
         if leftover and len(unexplained) > 1:
-            fitted, unexplained = _explain_tilted_fragments(unexplained, leftover, views, settings, rng)
+            fitted, unexplained = _explain_tilted_fragments(unexplained, leftover, views, settings, rng, plane)
             detections += fitted
     return SceneDetections(detections, plane, unexplained)
 
 
 def _explain_tilted_fragments(
     segments: list[Segment], models: dict[str, PieceModel], views: Sequence[DepthView], settings: DetectionSettings,
-    rng: np.random.Generator, max_gap: float = 0.025,
+    rng: np.random.Generator, plane: Plane, max_gap: float = 0.025,
 ) -> tuple[list[Detection], list[Segment]]:
     # Unexplained neighbours fitted together in any orientation: a piece on its side on the stand came apart
     # into its upright cube and its lying cubes (trial seed 10016: L, "not seen"), and the column grid of their
@@ -280,7 +280,7 @@ def _explain_tilted_fragments(
     unions = [Segment(np.concatenate([segments[i].points for i in group]),
                       None if any(segments[i].colors is None for i in group)
                       else np.concatenate([segments[i].colors for i in group])) for group in grouped]
-    fitted, left = _explain_tilted(unions, models, views, settings, rng)
+    fitted, left = _explain_tilted(unions, models, views, settings, rng, plane)
     explained = {i for union, group in zip(unions, grouped, strict=True)
                  if not any(union is other for other in left) for i in group}
     return fitted, [segment for i, segment in enumerate(segments) if i not in explained]
@@ -306,9 +306,17 @@ def _neighbour_groups(segments: list[Segment], max_gap: float) -> list[list[int]
     return list(out.values())
 
 
+def above_support(model: PieceModel, pose: np.ndarray, plane: Plane, tolerance: float = 0.005) -> bool:
+    """Whether every cube of the model at `pose` is on or above `plane`: no cube centre lower than half a cube
+    (less `tolerance`) above it. The cameras cannot see through the table, so coverage does not judge what a
+    fit puts below it."""
+    centres = apply(pose, model.cell_centers())
+    return bool(plane.height(centres).min() >= model.cube_size / 2 - tolerance)
+
+
 def _explain_tilted(
     segments: list[Segment], models: dict[str, PieceModel], views: Sequence[DepthView], settings: DetectionSettings,
-    rng: np.random.Generator,
+    rng: np.random.Generator, plane: Plane,
 ) -> tuple[list[Detection], list[Segment]]:
     # Fit the letters still free to each segment in any orientation (free_fit), with the stricter bar of
     # DetectionSettings.min_free_*; each letter to at most one segment. Returns the detections and the
@@ -320,6 +328,10 @@ def _explain_tilted(
         candidates = []
         if len(segment.points) >= settings.min_free_points:
             for letter, fit in free_hypotheses(segment.points, models, views, rng, settings.max_fit_points):
+                if not above_support(models[letter], fit.pose, plane):
+                    # Seed 70224: an upright T fitted as a column of three with one cube 12 mm below the table;
+                    # the pick's fingers met the T.
+                    continue
                 hypothesis = Hypothesis(letter, -1, fit.pose, 0, 0)
                 candidates.append(_Candidate(hypothesis, fit, _coverage(models[letter], fit.pose, views)))
             candidates = sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
@@ -557,6 +569,12 @@ def _refit_quality(points: np.ndarray, model: PieceModel, fit: ModelFit) -> Mode
     return replace(fit, inlier_fraction=float(inliers.mean()), num_points=len(points))
 
 
+# Score a segment may lose when an augmenting path switches it to another letter. Seed 30246's half-seen P lost
+# 0.02 (V to P) to free the true V's letter; on seed 70053 an upright V lost 0.17 (V 1.77 to A 1.60) to give its
+# letter to the upper half of an A (coverage 0.75), and the first pick carried the A into the V's cells.
+SWITCH_MARGIN = 0.1
+
+
 def _assign_letters(
     per_segment: list[tuple[Segment, list[_Candidate]]], settings: DetectionSettings
 ) -> dict[int, _Candidate]:
@@ -582,8 +600,10 @@ def _assign_letters(
             owner[letter], letter_of[index] = index, letter
 
     def augment(index: int, visited: set[str]) -> bool:
+        # A segment that holds a letter gives it up only for one that explains it nearly as well.
+        floor = options[index][letter_of[index]].score - SWITCH_MARGIN if index in letter_of else -np.inf
         for letter in sorted(options[index], key=lambda k: -options[index][k].score):
-            if letter in visited:
+            if letter in visited or options[index][letter].score < floor:
                 continue
             visited.add(letter)
             if letter not in owner or augment(owner[letter], visited):

@@ -9,6 +9,7 @@ from skills.perception import detection
 from skills.perception.identification import match_pieces, observe_grid, table_raster
 from skills.perception.piece_models import all_piece_models, piece_model, symmetric_rotation_error
 from skills.perception.segmentation import segment_objects
+from skills.perception.table_plane import Plane
 from world_model.cell_layout import DEFAULT_LAYOUT
 
 CENTRE = np.array([*DEFAULT_LAYOUT.staging.center, 0.0])
@@ -233,8 +234,25 @@ def test_free_fits_are_assigned_with_the_free_coverage_bar(monkeypatch):
     monkeypatch.setattr(detection, "free_hypotheses", lambda *args, **kwargs: [("T", fit)])
     monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.72)
     segment = detection.Segment(model.surface[:200] + [0.3, -0.3, 0.12], None)
-    found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0))
+    table = Plane(np.array([0.0, 0.0, 1.0]), -0.1)
+    found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0), table)
     assert [d.letter for d in found] == ["T"] and left == []
     monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.69)
-    found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0))
+    found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0), table)
     assert found == [] and len(left) == 1
+
+
+def test_a_free_fit_with_a_cube_below_the_table_is_refused(monkeypatch):
+    # Seed 70224: an upright T fitted as a column of three standing 12 mm into the table (coverage 0.82: no
+    # camera sees below the table); the pick's fingers met the T.
+    model = piece_model("T")
+    fit = detection.ModelFit(np.eye(4), np.eye(6) * 1e-8, 0.001, 0.9, 300)
+    monkeypatch.setattr(detection, "free_hypotheses", lambda *args, **kwargs: [("T", fit)])
+    monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.82)
+    segment = detection.Segment(model.surface[:200], None)
+    lowest = float(model.cell_centers()[:, 2].min())
+    for table_z, seen in ((lowest - model.cube_size / 2, True), (lowest - model.cube_size / 2 + 0.004, True),
+                          (lowest, False)):
+        found, _ = detection._explain_tilted([segment], {"T": model}, [], detection.DetectionSettings(),
+                                             np.random.default_rng(0), Plane(np.array([0.0, 0.0, 1.0]), table_z))
+        assert bool(found) is seen, table_z

@@ -91,8 +91,19 @@ def test_a_fragment_does_not_take_the_letter_of_a_whole_piece():
     assert {i: c.hypothesis.letter for i, c in chosen.items()} == {0: "A", 1: "V"}
 
 
+def test_a_segment_does_not_give_up_a_good_fit_for_a_poor_one():
+    # Seed 70053: an upright V (V 1.770, A 1.598) and the upper half of an A split in two (V 1.562). Switching
+    # the V to A to give the half its V lost 0.17; the half stays unexplained (to be merged with the A's rest).
+    settings = detection.DetectionSettings()
+    entries = [(_segment(153), [_candidate("V", 1.770), _candidate("A", 1.598)]),
+               (_segment(146), [_candidate("V", 1.562)])]
+    chosen = detection._assign_letters(entries, settings)
+    assert {i: c.hypothesis.letter for i, c in chosen.items()} == {0: "V"}
+
+
+# Scores within SWITCH_MARGIN of each other: every switch an augmenting path needs is allowed.
 @given(st.lists(st.tuples(st.integers(60, 1000),
-                          st.lists(st.tuples(st.sampled_from("VLTZ"), st.floats(1.76, 2.0)), max_size=3)),
+                          st.lists(st.tuples(st.sampled_from("VLTZ"), st.floats(1.76, 1.85)), max_size=3)),
                 max_size=4))
 def test_the_assignment_explains_as_many_segments_as_any_assignment(table):
     settings = detection.DetectionSettings()
