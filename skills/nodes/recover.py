@@ -98,6 +98,17 @@ def free_spot(area, occupied_xy: np.ndarray, margin: float, step: float = 0.02) 
     return float(best[0]), float(best[1])
 
 
+def set_down_grasp_z(pick_z: float, support_z: float | None, floor: float, flip: bool, cube_size: float) -> float:
+    """Base-frame TCP height that sets a held piece down on the table at `floor` as high in the grip as it was
+    picked `pick_z` from its support at `support_z` (the table when None; the stand's top for a pick from it).
+    It was the height above the support alone: on a table 6 mm up (seed 71296) the fingers met the table."""
+    support = floor if support_z is None else support_z
+    height = floor + pick_z - support
+    # A flip cut short may have tilted the tool: the piece can pivot about the closing axis and hang lower than
+    # it was gripped, so it is released a cube higher (place_one stopped mid-tilt: V pressed into the table).
+    return height + (cube_size if flip else 0.0)
+
+
 @register_node
 class Recover(StatefulAction):
     """Classifies world.failures.pending and acts: set a held piece down, then re-perceive, re-grasp, choose
@@ -372,16 +383,12 @@ class Recover(StatefulAction):
         plan, pieces = self.read("plan"), self.read("pieces")
         m = cell.motion
         tcp = cell.kin().fk(cell.arm.joint_positions())
+        table_z = self.read("map").table_z
+        floor = cell.layout.table_height if table_z is None else table_z
         grasp_height = tcp[2, 3] - 0.02
         if plan.grasp is not None:
-            # The grasp's height above what the piece rested on (the stand's top for a pick from the stand).
-            support = plan.grasp.support_z if plan.grasp.support_z is not None else cell.layout.table_height
-            grasp_height = cell.layout.table_height + plan.grasp.pick_tcp[2, 3] - support
-            if plan.grasp.kind == "flip":
-                # The tool may have been tilted (a flip cut short): the piece can pivot about the closing axis
-                # and hang lower than it was gripped, so it is released a cube higher (place_one stopped mid-tilt:
-                # V pressed into the table, the fingers touched it and the set-down did not settle).
-                grasp_height += cell.layout.cube_size
+            grasp_height = set_down_grasp_z(plan.grasp.pick_tcp[2, 3], plan.grasp.support_z, floor,
+                                            plan.grasp.kind == "flip", cell.layout.cube_size)
         known = [e.cube_centres[:, :2] for e in pieces.estimates.values() if e.location is PieceLocation.ON_TABLE]
         occupied = np.concatenate(known) if known else np.zeros((0, 2))
         x, y = free_spot(cell.layout.staging, occupied, margin=0.05)
