@@ -59,18 +59,18 @@ def pieces_in_footprint(grids: Mapping[str, RestingGrid], placed: Sequence[str],
     return out
 
 
-def stand_clear_plan(letter: str, grid: RestingGrid) -> TakeOutPlan | None:
-    """The grasp that lifts `letter` off the stand as it rests there (`grid`), as a take-out plan whose grasp
-    is where the piece sits (so take_out_steps and set_down_centres apply), or None when no run can be gripped."""
-    runs = grasp_runs(grid.cells, grid.cube_size)
-    if not runs:
-        return None
-    run = runs[0]
-    yaw = grid.yaw + (np.pi / 2 if run.axis == 1 else 0.0)
-    grip = top_down_pose(grid.world(run.centre) + [0.0, 0.0, run.lift], yaw)
+def stand_clear_plans(letter: str, grid: RestingGrid) -> list[TakeOutPlan]:
+    """The grasps that lift `letter` where it rests (`grid`: on the stand, or on the table for a relocation),
+    one per grippable run, as take-out plans whose grasp is where the piece sits (so take_out_steps and
+    set_down_centres apply); empty when no run can be gripped."""
     centres = np.array([grid.world(np.array(c, dtype=float)) for c in grid.cells])
     bottom = float(np.min(centres[:, 2])) - grid.cube_size / 2
-    return TakeOutPlan(letter, Transfer(grip, grip, run.width, run), centres, float(grip[2, 3]) - bottom)
+    plans = []
+    for run in grasp_runs(grid.cells, grid.cube_size):
+        yaw = grid.yaw + (np.pi / 2 if run.axis == 1 else 0.0)
+        grip = top_down_pose(grid.world(run.centre) + [0.0, 0.0, run.lift], yaw)
+        plans.append(TakeOutPlan(letter, Transfer(grip, grip, run.width, run), centres, float(grip[2, 3]) - bottom))
+    return plans
 
 
 def stand_clears_so_far(remedies) -> int:

@@ -27,7 +27,7 @@ from skills.nodes.clear_stand import (
     footprint_clears_so_far,
     pieces_in_footprint,
     relocations_so_far,
-    stand_clear_plan,
+    stand_clear_plans,
     stand_clears_so_far,
     wants_footprint_cleared,
     wants_relocation,
@@ -279,14 +279,13 @@ class Recover(StatefulAction):
             plan, spot, steps = found
         else:
             grid = table_grids(pieces, self.read("assembly"), cell.layout.table_height).get(letter)
-            plan = None if grid is None else stand_clear_plan(letter, grid)
-            if plan is None:
-                return
+            plans = [] if grid is None else stand_clear_plans(letter, grid)
             # A relocated piece goes away from where it lies as well: the point is a new rest.
             spot = self._staging_spot(cell, letter, away_from_itself=self.remedy is Remedy.RELOCATE)
-            steps = self._reachable_steps(cell, plan, spot, floor)
-            if steps is None:
+            found = self._clear_pick(cell, letter, plans, spot, floor)
+            if found is None:
                 return
+            plan, steps = found
         self.taking_out = (letter, set_down_centres(plan, spot, floor), True)
         self.runner = StepRunner(cell, steps, self.clock.now())
 
@@ -304,25 +303,37 @@ class Recover(StatefulAction):
         """(plan, spot, take-out steps) of the first righting of tilted `letter` whose pick has an IK solution
         above it and whose open gripper at the pick touches nothing; failing that, of the first turn (a set-down
         half round, still tilted, away from where it lies); None when there is neither."""
-        pieces, assembly = self.read("pieces"), self.read("assembly")
-        estimate = pieces.estimates.get(letter)
+        estimate = self.read("pieces").estimates.get(letter)
         if estimate is None:
             return None
-        scene = flip_scene(pieces, assembly, cell.layout, letter, floor)
-        q_now = cell.arm.joint_positions()
         centres, cube = estimate.cube_centres, estimate.cube_size
         # The turn is planned only when no righting can start where the piece lies.
         for make_plans, away in ((lambda: righting_plans(letter, centres, cube, floor), False),
                                  (lambda: turning_plans(letter, centres, cube), True)):
             spot = self._staging_spot(cell, letter, away_from_itself=away)
-            for plan in make_plans():
-                half_open = min(plan.transfer.width / 2 + cell.motion.finger_clearance, RG2.stroke_max / 2)
-                for flip in (False, True):
-                    steps = take_out_steps(plan, spot, floor, cell.motion, closing_flip=flip)
-                    q_above = joint_goal(cell, steps[1].tcp, q_now, any_closing_direction=False)[0]
-                    if q_above is not None and pick_is_clear(cell, steps[2].tcp, q_above, half_open, scene):
-                        return plan, spot, steps
+            found = self._clear_pick(cell, letter, make_plans(), spot, floor, or_reachable=False)
+            if found is not None:
+                return found[0], spot, found[1]
         return None
+
+    def _clear_pick(self, cell, letter: str, plans, spot, floor: float, or_reachable: bool = True) -> tuple | None:
+        """(plan, take-out steps) of the first plan and closing direction whose pick is reachable and whose open
+        gripper there touches nothing; failing that (with `or_reachable`), the first reachable one; else None.
+        A relocation took the first run alone: on seed 70121 it drove a finger 2.5 mm into Z beside V."""
+        scene = flip_scene(self.read("pieces"), self.read("assembly"), cell.layout, letter, floor)
+        q_now = cell.arm.joint_positions()
+        reachable = None
+        for plan in plans:
+            half_open = min(plan.transfer.width / 2 + cell.motion.finger_clearance, RG2.stroke_max / 2)
+            for flip in (False, True):
+                steps = take_out_steps(plan, spot, floor, cell.motion, closing_flip=flip)
+                q_above = joint_goal(cell, steps[1].tcp, q_now, any_closing_direction=False)[0]
+                if q_above is None:
+                    continue
+                if pick_is_clear(cell, steps[2].tcp, q_above, half_open, scene):
+                    return plan, steps
+                reachable = reachable or (plan, steps)
+        return reachable if or_reachable else None
 
     @staticmethod
     def _reachable_steps(cell, plan, spot, floor) -> list[Step] | None:

@@ -237,7 +237,7 @@ def detect_pieces(
                                 models, settings, rng)
     stand_count = len(stand_entries)
     entries = stand_entries + entries
-    chosen = _assign_letters(entries, settings)
+    chosen = _drop_interpenetrating(_assign_letters(entries, settings), entries, models)
     # Segments nothing explains, and those that lost their letter to a better fit, may be fragments of a
     # piece no view saw whole (a top view misses the side faces between a piece's levels): try each with its
     # neighbours on the same support, then assign again.
@@ -251,7 +251,7 @@ def detect_pieces(
                                           table, views, models, settings, rng)
     if merged_any or merged:
         entries = stand_part + table_part
-        chosen = _assign_letters(entries, settings)
+        chosen = _drop_interpenetrating(_assign_letters(entries, settings), entries, models)
     unexplained = [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
     detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
     taken = {d.letter for d in detections}
@@ -616,6 +616,26 @@ def _assign_letters(
                             if best and i not in letter_of), key=lambda item: (-item[0], item[1])):
         augment(index, set())
     return {index: options[index][letter] for index, letter in letter_of.items()}
+
+
+def _drop_interpenetrating(
+    chosen: dict[int, _Candidate], entries: list[tuple[Segment, list[_Candidate]]], models: dict[str, PieceModel],
+    overlap: float = 0.6,
+) -> dict[int, _Candidate]:
+    """The assignment without the smaller segment of every two whose fitted pieces share space (cube centres
+    closer than `overlap` cubes; pieces touching face to face are a cube apart). Seed 70121: a one-cube fragment
+    of an upright Z took the V, its other cubes inside the Z, and left the true V unexplained."""
+    cubes = {i: apply(c.fit.pose, models[c.hypothesis.letter].cell_centers()) for i, c in chosen.items()}
+    dropped: set[int] = set()
+    order = sorted(chosen, key=lambda i: (-len(entries[i][0].points), i))
+    for a, i in enumerate(order):
+        if i in dropped:
+            continue
+        limit = overlap * models[chosen[i].hypothesis.letter].cube_size
+        for j in order[a + 1:]:
+            if j not in dropped and cKDTree(cubes[i]).query(cubes[j])[0].min() < limit:
+                dropped.add(j)
+    return {i: c for i, c in chosen.items() if i not in dropped}
 
 
 def _detection(best: _Candidate, candidates: list[_Candidate]) -> Detection:

@@ -256,3 +256,28 @@ def test_a_free_fit_with_a_cube_below_the_table_is_refused(monkeypatch):
         found, _ = detection._explain_tilted([segment], {"T": model}, [], detection.DetectionSettings(),
                                              np.random.default_rng(0), Plane(np.array([0.0, 0.0, 1.0]), table_z))
         assert bool(found) is seen, table_z
+
+
+def test_of_two_fits_that_share_space_the_smaller_segment_loses_its_letter():
+    # Seed 70121: a one-cube fragment of an upright Z (78 points) took the V, whose other cubes lay inside the Z
+    # fitted to the rest (323 points); the true V was left unexplained.
+    from skills.perception.identification import Hypothesis
+    from skills.perception.rigid import make_transform
+
+    models = all_piece_models(DEFAULT_LAYOUT.cube_size)
+    s = DEFAULT_LAYOUT.cube_size
+
+    def chosen_at(letter, offset):
+        fit = detection.ModelFit(make_transform(np.eye(3), offset), np.eye(6), 0.001, 0.9, 100)
+        return detection._Candidate(Hypothesis(letter, 0, fit.pose, 0, 0), fit, 0.9)
+
+    def segment(n):
+        return (detection.Segment(np.zeros((n, 3)), None), [])
+
+    entries = [segment(323), segment(78)]
+    inside = {0: chosen_at("Z", [0.3, 0.3, 0.05]), 1: chosen_at("V", [0.3 + 0.2 * s, 0.3, 0.05])}
+    assert set(detection._drop_interpenetrating(inside, entries, models)) == {0}
+    entries = [segment(78), segment(323)]
+    assert set(detection._drop_interpenetrating(inside, entries, models)) == {1}
+    apart = {0: chosen_at("Z", [0.3, 0.3, 0.05]), 1: chosen_at("V", [0.3, 0.3, 0.05 + 2 * s])}
+    assert set(detection._drop_interpenetrating(apart, [segment(323), segment(78)], models)) == {0, 1}

@@ -17,7 +17,7 @@ from skills.nodes.clear_stand import (
     footprint_clears_so_far,
     pieces_in_footprint,
     relocations_so_far,
-    stand_clear_plan,
+    stand_clear_plans,
     stand_clears_so_far,
     wants_footprint_cleared,
     wants_relocation,
@@ -73,8 +73,10 @@ def test_the_chooser_sees_a_piece_estimated_on_the_stand_as_the_stand_piece():
 @given(st.sampled_from(PIECE_LETTERS), st.floats(-np.pi, np.pi))
 def test_the_stand_piece_is_gripped_where_it_rests_and_set_down_flat_on_the_table(letter, yaw):
     grid = on_stand_grid(letter, yaw)
-    plan = stand_clear_plan(letter, grid)
-    assert plan is not None, f"no grasp lifts {letter} off the stand"
+    plans = stand_clear_plans(letter, grid)
+    assert plans, f"no grasp lifts {letter} off the stand"
+    assert len({tuple(np.round(p.transfer.place_tcp[:3].ravel(), 6)) for p in plans}) == len(plans)  # one per run
+    plan = plans[0]
     centres = np.array([grid.world(np.array(c, dtype=float)) for c in grid.cells])
     assert np.allclose(plan.centres, centres)
     grip = plan.transfer.place_tcp
