@@ -296,8 +296,14 @@ class Verify(_Look):
                                                "fills before the last placement counts as wrong"),
         Param("last_seen_through", float, 0.15, doc="fraction of the last piece's visible planned surface the views "
                                                    "may see through before its placement counts as another piece"),
+        Param("confirm", bool, True, doc="look again before reporting a piece off its cells: one capture's missed "
+                                         "or noisy detection made the skills take a piece in place out"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, MAP_IO, FAILURES_IO)
+
+    def on_start(self) -> Status:
+        self._confirming = False
+        return super().on_start()
 
     def _look_target(self) -> tuple[float, float]:
         cell = cell_of(self)
@@ -370,6 +376,13 @@ class Verify(_Look):
                         f"(median at {where} mm): another piece than the planned one, or a piece out of its cells"))
         if not off:
             return SUCCESS
+        if self.params["confirm"] and not self._confirming:
+            # Seed 71287: a missed detection at Verify's capture (an injected fault) read L "not seen in the
+            # assembly"; taking the placed L out cascaded into 14 collision refusals and a failed run.
+            self._confirming = True
+            self.views, self._targets = [], []
+            self._go_to(self._look_target())
+            return RUNNING
         # One symptom per piece off its cells, worst first; the worst stays the pending one Recover handles.
         off.sort(key=lambda item: -item[0])
         failures = [report(self, "misplaced", message, letter) for _, letter, message in off]

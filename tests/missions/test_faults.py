@@ -100,11 +100,11 @@ CAMERA_MISSION = Path(__file__).with_name("place_one_camera.yaml")
 
 def test_a_misplaced_piece_is_taken_out_and_placed_again_on_the_camera():
     # 2 cm / 5 deg of pose noise on the captures of Verify (from the insertion's release, the fourth gripper
-    # opening, for 5 s; a fixed time broke whenever motion timings changed): the piece is seen off its cells,
-    # taken back out, set down on the staging area, looked at, planned and placed again, and the second Verify
-    # passes.
+    # opening, for 10 s: Verify's look and the second look it takes before reporting; a fixed time broke
+    # whenever motion timings changed): the piece is seen off its cells, taken back out, set down on the staging
+    # area, looked at, planned and placed again, and the next Verify passes.
     entry = {"when": {"event": "open", "count": 4, "delay": 0.2}, "fault": "pose_noise",
-             "params": {"sigma_position": 0.02, "duration": 5.0}}
+             "params": {"sigma_position": 0.02, "duration": 10.0}}
     run = build_run(CAMERA_MISSION, overrides={"faults": [entry]})
     report = execute(run)
     assert report.faults == ["pose_noise"]

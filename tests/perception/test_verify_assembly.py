@@ -132,3 +132,22 @@ def test_a_last_piece_off_its_cells_leaves_neighbours_without_a_fit_for_the_next
     assert not report.success
     assert [(f.kind, f.piece) for f in misplaced] == [("misaligned", plan[3][0]), ("misaligned", plan[1][0])]
     assert "mm off its cells" in misplaced[0].message and "fit is 9.0 mm off" in misplaced[1].message
+
+
+def test_a_last_piece_missed_by_one_capture_is_looked_at_again_and_passes(monkeypatch):
+    # Seed 71287: a missed detection at Verify's capture (an injected fault) read the placed L "not seen in the
+    # assembly"; taking it out cascaded into 14 collision refusals and a failed run. Verify looks again first.
+    run, plan = build_assembly(None)
+    observer = type(run.cell.observer)
+    real = observer.observe_placed
+    calls = []
+
+    def first_misses(self, views, letter, planned, others):
+        calls.append(letter)
+        return None if len(calls) == 1 else real(self, views, letter, planned, others)
+
+    monkeypatch.setattr(observer, "observe_placed", first_misses)
+    report = execute(run)
+    misplaced = [f for f in run.world.failures.history if f.source.endswith("verify")]
+    assert report.success and misplaced == []
+    assert calls == [plan[3][0], plan[3][0]]
