@@ -57,15 +57,15 @@ def _joint_path(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
 
 
 def pick_is_clear(cell: Cell, pick: np.ndarray, q_above: np.ndarray, half_open: float,
-                  scene_contents: FlipScene) -> bool:
+                  scene_contents: FlipScene, piece_margin: float = PICK_PIECE_MARGIN) -> bool:
     """Whether the open gripper at the pick (reached straight down from `q_above`) touches nothing: the
-    stand, the other pieces, the assembly (the piece itself is not an obstacle)."""
+    stand, the other pieces (grown by `piece_margin`), the assembly (the piece itself is not an obstacle)."""
     kin, scene = cell.kin(), cell.collision_scene()
     solutions = kin.ik(pick, reference_q=q_above, branches=(solution_space(q_above),))
     if not solutions:
         return False
     q = min((s.q for s in solutions), key=lambda q: float(np.max(np.abs(q - q_above))))
-    set_scene(scene, cell.layout, scene_contents, piece_margin=PICK_PIECE_MARGIN)
+    set_scene(scene, cell.layout, scene_contents, piece_margin=piece_margin)
     scene.set_held(None)
     return not scene.in_collision(q, half_open)
 

@@ -318,11 +318,12 @@ class Recover(StatefulAction):
 
     def _clear_pick(self, cell, letter: str, plans, spot, floor: float, or_reachable: bool = True) -> tuple | None:
         """(plan, take-out steps) of the first plan and closing direction whose pick is reachable and whose open
-        gripper there touches nothing; failing that (with `or_reachable`), the first reachable one; else None.
-        A relocation took the first run alone: on seed 70121 it drove a finger 2.5 mm into Z beside V."""
+        gripper there keeps PICK_PIECE_MARGIN from the other pieces; failing that, the first that touches nothing;
+        failing that (with `or_reachable`), the first reachable one; else None. A relocation took the first run
+        alone: on seed 70121 it drove a finger 2.5 mm into Z beside V."""
         scene = flip_scene(self.read("pieces"), self.read("assembly"), cell.layout, letter, floor)
         q_now = cell.arm.joint_positions()
-        reachable = None
+        candidates = []
         for plan in plans:
             half_open = min(plan.transfer.width / 2 + cell.motion.finger_clearance, RG2.stroke_max / 2)
             for flip in (False, True):
@@ -332,8 +333,13 @@ class Recover(StatefulAction):
                     continue
                 if pick_is_clear(cell, steps[2].tcp, q_above, half_open, scene):
                     return plan, steps
-                reachable = reachable or (plan, steps)
-        return reachable if or_reachable else None
+                candidates.append((plan, steps, q_above, half_open))
+        # Seed 72000: A tilted 45 deg beside L had one righting, clear at zero margin only; refused three times,
+        # the run gave up.
+        for plan, steps, q_above, half_open in candidates:
+            if pick_is_clear(cell, steps[2].tcp, q_above, half_open, scene, piece_margin=0.0):
+                return plan, steps
+        return candidates[0][:2] if or_reachable and candidates else None
 
     @staticmethod
     def _reachable_steps(cell, plan, spot, floor) -> list[Step] | None:

@@ -56,3 +56,23 @@ def test_one_recover_rights_a_b_lying_at_45_deg_and_books_it_square():
     true = cells @ pose[:3, :3].T + pose[:3, 3]
     assert np.linalg.norm(booked[:, None] - true[None], axis=2).min(axis=1).max() < 0.01
     run.backend.close()
+
+
+def test_a_righting_clear_only_at_zero_margin_is_still_made(monkeypatch):
+    # Seed 72000: A tilted 45 deg beside L had one righting, whose open gripper kept less than the pick's 2 mm
+    # piece margin but touched nothing; refused three times, the run gave up. Here every pick fails the margin.
+    import skills.nodes.recover as recover
+
+    real = recover.pick_is_clear
+    monkeypatch.setattr(recover, "pick_is_clear", lambda *args, piece_margin=0.002: piece_margin == 0.0
+                        and real(*args, piece_margin=piece_margin))
+    run = build_run(MISSION, seed=3, overrides={"log_path": None})
+    run.backend.camera._mounting = run.backend.ground_truth().camera_mounting.copy()
+    _lay_tilted(run.backend, "B", pose_from_centres("B", B_50262, 0.025)[:3, :3])
+    run.world.failures.record(Failure(0.0, FailureCategory.SEQUENCE, "no_legal_placement", "test", "no build order"))
+    report = execute(run)
+    assert report.success, report.summary()
+    assert [remedy for _, _, remedy in run.world.failures.remedies] == ["right_piece"]
+    pose = run.backend.ground_truth().piece_poses["B"]
+    assert np.degrees(np.arccos(np.max(np.abs(pose[2, :3])))) < 3.0
+    run.backend.close()
