@@ -81,12 +81,16 @@ class _Look(StatefulAction):
         self.runner = StepRunner(cell, steps, self.clock.now())
 
     def on_start(self) -> Status:
+        self._look_afresh()
+        return self.on_running()
+
+    def _look_afresh(self) -> None:
+        """Drop the views so far and go to the first view again."""
         self.views: list = []
         self._targets: list[tuple[float, float]] = []
         for stale in ("_planned", "_searched"):
             self.__dict__.pop(stale, None)
         self._go_to(self._look_target())
-        return self.on_running()
 
     def on_running(self) -> Status:
         outcome = self.runner.poll(self.clock.now())
@@ -380,8 +384,7 @@ class Verify(_Look):
             # Seed 71287: a missed detection at Verify's capture (an injected fault) read L "not seen in the
             # assembly"; taking the placed L out cascaded into 14 collision refusals and a failed run.
             self._confirming = True
-            self.views, self._targets = [], []
-            self._go_to(self._look_target())
+            self._look_afresh()
             return RUNNING
         # One symptom per piece off its cells, worst first; the worst stays the pending one Recover handles.
         off.sort(key=lambda item: -item[0])

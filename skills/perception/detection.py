@@ -632,8 +632,9 @@ def _drop_interpenetrating(
         if i in dropped:
             continue
         limit = overlap * models[chosen[i].hypothesis.letter].cube_size
+        tree = cKDTree(cubes[i])
         for j in order[a + 1:]:
-            if j not in dropped and cKDTree(cubes[i]).query(cubes[j])[0].min() < limit:
+            if j not in dropped and tree.query(cubes[j])[0].min() < limit:
                 dropped.add(j)
     return {i: c for i, c in chosen.items() if i not in dropped}
 
