@@ -39,11 +39,17 @@ def _lay_tilted(backend, letter: str, rotation: np.ndarray) -> None:
     mujoco.mj_forward(backend.world.model, backend.world.data)
 
 
-def test_one_recover_rights_a_b_lying_at_45_deg_and_books_it_square():
+def _b_tilted_at_a_dead_end():
+    """A run with B laid as seed 50262's B and a dead end booked, for one Recover to right it."""
     run = build_run(MISSION, seed=3, overrides={"log_path": None})  # a layout whose top view sees all seven
     run.backend.camera._mounting = run.backend.ground_truth().camera_mounting.copy()  # calibration: its own test
     _lay_tilted(run.backend, "B", pose_from_centres("B", B_50262, 0.025)[:3, :3])
     run.world.failures.record(Failure(0.0, FailureCategory.SEQUENCE, "no_legal_placement", "test", "no build order"))
+    return run
+
+
+def test_one_recover_rights_a_b_lying_at_45_deg_and_books_it_square():
+    run = _b_tilted_at_a_dead_end()
     report = execute(run)
     assert report.success, report.summary()
     assert [remedy for _, _, remedy in run.world.failures.remedies] == ["right_piece"]
@@ -62,14 +68,12 @@ def test_a_righting_clear_only_at_zero_margin_is_still_made(monkeypatch):
     # Seed 72000: A tilted 45 deg beside L had one righting, whose open gripper kept less than the pick's 2 mm
     # piece margin but touched nothing; refused three times, the run gave up. Here every pick fails the margin.
     import skills.nodes.recover as recover
+    from skills.nodes.flip_plan import PICK_PIECE_MARGIN
 
     real = recover.pick_is_clear
-    monkeypatch.setattr(recover, "pick_is_clear", lambda *args, piece_margin=0.002: piece_margin == 0.0
+    monkeypatch.setattr(recover, "pick_is_clear", lambda *args, piece_margin=PICK_PIECE_MARGIN: piece_margin == 0.0
                         and real(*args, piece_margin=piece_margin))
-    run = build_run(MISSION, seed=3, overrides={"log_path": None})
-    run.backend.camera._mounting = run.backend.ground_truth().camera_mounting.copy()
-    _lay_tilted(run.backend, "B", pose_from_centres("B", B_50262, 0.025)[:3, :3])
-    run.world.failures.record(Failure(0.0, FailureCategory.SEQUENCE, "no_legal_placement", "test", "no build order"))
+    run = _b_tilted_at_a_dead_end()
     report = execute(run)
     assert report.success, report.summary()
     assert [remedy for _, _, remedy in run.world.failures.remedies] == ["right_piece"]
