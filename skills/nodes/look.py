@@ -67,6 +67,21 @@ def update_estimates(pieces: PiecesSection, observations: list[PieceObservation]
     return tuple(sorted(seen))
 
 
+def jumped_letters(pieces: PiecesSection, observations: list[PieceObservation], now: float) -> tuple[str, ...]:
+    """Letters whose detection the track's gate rejects against a resting prior: the piece moved, or this
+    capture's pose is wrong (a noisy reading); only a second look tells them apart."""
+    jumped = []
+    for obs in observations:
+        prior = pieces.estimates.get(obs.letter)
+        if prior is None or prior.location not in RESTING:
+            continue
+        fused = fuse_detection(obs.letter, obs.cube_size, prior.cube_centres, prior.covariance, prior.last_seen,
+                               obs.cube_centres, obs.covariance, now)
+        if fused.restarted:
+            jumped.append(obs.letter)
+    return tuple(sorted(jumped))
+
+
 def resting_location(centres: np.ndarray, cube_size: float, layout: CellLayout | None) -> PieceLocation:
     """ON_STAND when the piece's lowest cubes sit on the regrasp stand's top, else ON_TABLE."""
     if layout is None:

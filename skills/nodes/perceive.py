@@ -22,7 +22,7 @@ from skills.nodes.base import (
     report,
 )
 from skills.nodes.geometry import assembly_point, cells_beside_figure, measured_offset
-from skills.nodes.look import camera_mounting, capture_view, update_estimates, view_tcp
+from skills.nodes.look import camera_mounting, capture_view, jumped_letters, update_estimates, view_tcp
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height
 from trees.engine import Param, Port, StatefulAction, Status, register_node
 from world_model.puzzle.pieces import PIECE_LETTERS
@@ -136,8 +136,14 @@ class Perceive(_Look):
         Param("oblique_views", int, 2, doc="oblique views of the staging area taken one by one while pieces are missing"),
         Param("first_look_obliques", bool, True, doc="before the first placement, take the first oblique view even "
               "when every piece is seen"),
+        Param("confirm", bool, True, doc="look again when a resting piece seems to have jumped (its detection is "
+                                         "gated out of its track) before trusting the new pose"),
     )
     PORTS: ClassVar[tuple[Port, ...]] = (CELL, PIECES_IO, ASSEMBLY_IN, MAP_IO, PLAN_IO, FAILURES_IO)
+
+    def on_start(self) -> Status:
+        self._confirming = False
+        return super().on_start()
 
     def _look_target(self) -> tuple[float, float]:
         return cell_of(self).layout.staging.center
@@ -189,7 +195,10 @@ class Perceive(_Look):
             self._obliques = list(self._oblique_poses())
             if self.read("pieces").at(PieceLocation.ON_STAND):
                 self._planned += [(stand, False), (self._stand_oblique(), True)]
-            if self.params["first_look_obliques"] and not self.read("assembly").placed and self._obliques:
+            first_look = self.params["first_look_obliques"] and not self.read("assembly").placed
+            # A second look adds the oblique view: seed 81144's top view read an upright V mirrored (which of its
+            # two upper cubes stands on the table) twice; the oblique sees the gap under the overhang.
+            if (first_look or self._confirming) and self._obliques:
                 self._planned.append((self._obliques.pop(0), True))
         if self._planned:
             return self._planned.pop(0)
@@ -268,6 +277,12 @@ class Perceive(_Look):
         except RuntimeError as exc:
             report(self, "camera_no_data", f"perception failed: {exc}")
             return FAILURE
+        if self.params["confirm"] and not self._confirming and jumped_letters(pieces, observations, self.clock.now()):
+            # Seed 81059: one capture's 1-2 cm pose error (an injected fault) restarted six resting tracks there;
+            # the next pick used it and three later placements were misaligned. A moved piece is seen moved again.
+            self._confirming = True
+            self._look_afresh()
+            return RUNNING
         seen = update_estimates(pieces, observations, self.clock.now(), letters, cell.layout)
         world_map = self.read("map")
         world_map.views += 1
