@@ -292,8 +292,17 @@ class Place(StatefulAction):
         if isinstance(outcome, StepFailure):
             if letter in pieces.estimates and outcome.code in ("lost_in_transport", "grasp_empty"):
                 pieces.set_location(letter, PieceLocation.UNKNOWN)
+            if any(step.name == "release" for step in self.runner.steps[:index]):
+                # Released before the failure (seeds 81289, 81235: an operator stop on the retract): the piece
+                # is where it was put. Unbooked, the next look found V in its cells and the pick went for it there.
+                self._book(plan, pieces, assembly, letter)
             report(self, outcome.code, outcome.message, letter)
             return FAILURE
+        self._book(plan, pieces, assembly, letter)
+        return SUCCESS
+
+    def _book(self, plan, pieces, assembly, letter: str) -> None:
+        """Record the transfer done: the piece on the stand (a flip) or placed in its cells."""
         plan.regrasps += plan.grasp.regrasps
         plan.last_kind = plan.grasp.kind
         if plan.grasp.kind == "flip":
@@ -305,10 +314,9 @@ class Place(StatefulAction):
             # Dead reckoning is mm off (the piece pivots in the grip, settles on the stand): the next look must
             # outweigh it, not be pulled towards it (cube seed 10021: L picked off the stand 3.5 mm off).
             estimate.covariance = FLIP_RESULT_COVARIANCE.copy()
-            return SUCCESS
+            return
         assembly.placed.append(PlacedPiece(letter, plan.placement.cells, self.clock.now(), plan.grasp.place_shift))
         pieces.set_location(letter, PieceLocation.PLACED)
-        return SUCCESS
 
     def on_halted(self) -> None:
         """Stop the arm; the gripper holds."""

@@ -116,3 +116,22 @@ def test_a_misplaced_piece_is_taken_out_and_placed_again_on_the_camera():
     assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
     assert report.collisions == 0 and report.joint_limit_violations == 0
 
+
+
+# A stop after the release, on the retract: the piece is where it was put (on the stand after a flip, in its cells
+# after the insertion), so Place books it before failing. Unbooked, the next look found the V of seeds 81289 and
+# 81235 in its cells and the pick went for it there, its fingers into the fixture (10 and 7 contacts).
+RETRACT_STOPS = {"flip": 2, "insertion": 4}  # the gripper opening that releases the piece
+
+
+@pytest.mark.parametrize("transfer", sorted(RETRACT_STOPS))
+def test_an_operator_stop_on_the_retract_keeps_the_released_piece_where_it_was_put(transfer):
+    when = {"event": "open", "count": RETRACT_STOPS[transfer], "delay": 0.6}
+    run = build_run(MISSION, overrides={"faults": [{"when": when, "fault": "operator_stop",
+                                                    "params": {"duration": 4.0}}]})
+    report = execute(run)
+    stops = [f for f in run.world.failures.history if f.kind == "stop"]
+    assert report.faults == ["operator_stop"] and stops and stops[0].message.startswith("retract")
+    assert [c.letter for c in run.world.plan.choices] == ["V", "V"]  # the flip, the insertion; never picked again
+    assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
+    assert report.collisions == 0 and report.joint_limit_violations == 0
