@@ -11,10 +11,11 @@ between
   within `FIRST_TOUCH_GRACE_S` (a take-out's first finger reaching its piece is a grasp, not a collision);
 - a carried piece (gripped by both fingers) and another piece, placed or resting, touching side on (a piece that
   already touched the other before it was gripped, e.g. resting side by side on the table, is not a new contact).
-The carried piece touching the table, the stand or the fixture is not counted, nor a piece under it (a contact
-normal within 30 deg of vertical; nothing is ever above a piece carried top-down): setting a piece down on them
-is the task, and cubes 2 % larger than nominal make a piece touch its support a little before the release
-(seed 7). A carried piece that lands on a wrong piece far above its seat tilts in the grip and then touches it
+The carried piece touching the table, the stand or the fixture is not counted, nor a piece of the figure under it
+(a contact normal within 30 deg of vertical, inside the figure's footprint): setting a piece down on them is the
+task, and cubes 2 % larger than nominal make a piece touch its support a little before the release (seed 7).
+Outside the footprint a carried piece coming down on a resting one counts. A piece gripped the tick before counts
+as carried: the impact jolts it off a finger pad (seed 81229: a flip's tilt knocked B 6 cm away, uncounted). A carried piece that lands on a wrong piece far above its seat tilts in the grip and then touches it
 side on, which counts. World geoms are named by geom (table,
 regrasp_stand, fixture_x, ...), the rest by body.
 """
@@ -29,6 +30,8 @@ import numpy as np
 ROBOT_BODIES = ("base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "rg2", "d435i")
 FINGER_BODIES = ("finger_l_body", "finger_r_body")
 FIRST_TOUCH_GRACE_S = 0.5  # s: a gripper closes on a piece well within this after its first finger touches it
+# (x, y) lower and upper corners (m, base frame) of the area where pieces are stacked on purpose: the figure.
+StackArea = tuple[tuple[float, float], tuple[float, float]]
 VERTICAL_NORMAL_Z = 0.866  # |normal z| at or above this (30 deg from vertical) makes a piece-piece contact a stacking
 
 
@@ -42,6 +45,7 @@ class SafetyCounters:
     _touching: set = field(default_factory=set)
     _pieces_touching: set = field(default_factory=set)
     _pending: dict = field(default_factory=dict)  # (finger, piece) -> sim time of the first touch
+    _gripped: set = field(default_factory=set)  # the pieces both fingers touched the tick before
 
 
 @dataclass(frozen=True)
@@ -86,33 +90,41 @@ def contact_pairs(sim_world: Any) -> list[tuple[str, str]]:
     return list(zip(table.names[g1[keep]].tolist(), table.names[g2[keep]].tolist(), strict=True))
 
 
-def side_contacts(sim_world: Any) -> set[tuple[str, str]]:
+def side_contacts(sim_world: Any, stack_area: StackArea | None = None) -> set[tuple[str, str]]:
     """The piece-piece contacts now, each as a sorted pair, less the stackings: a contact whose normal is within
-    30 deg of vertical counts as the upper piece resting on (or being set down on) the lower one."""
+    30 deg of vertical counts as the upper piece resting on (or being set down on) the lower one, where it lies
+    inside `stack_area` (the figure's footprint; None: anywhere)."""
     m, d = sim_world.model, sim_world.data
     n = int(d.ncon)
     if n == 0:
         return set()
     table = _contact_names(m)
     g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+    stacked = np.abs(d.contact.frame[:n, 2]) >= VERTICAL_NORMAL_Z
+    if stack_area is not None:
+        xy = np.asarray(d.contact.pos[:n, :2])
+        stacked &= np.all((xy >= stack_area[0]) & (xy <= stack_area[1]), axis=1)
     # Two geoms of different pieces, touching side on (the name table, vectorised: no per-contact Python).
-    keep = (table.piece[g1] & table.piece[g2] & (table.names[g1] != table.names[g2])
-            & (np.abs(d.contact.frame[:n, 2]) < VERTICAL_NORMAL_Z))
+    keep = table.piece[g1] & table.piece[g2] & (table.names[g1] != table.names[g2]) & ~stacked
     if not keep.any():
         return set()
     return {tuple(sorted((a, b))) for a, b in zip(table.names[g1[keep]].tolist(), table.names[g2[keep]].tolist(),
                                                   strict=True)}
 
 
-def count_new_contacts(safety: SafetyCounters, sim_world: Any, grasp_target: str | None) -> None:
-    """Add the collisions that began this tick to `safety` (`grasp_target`: the planned grasp's body name)."""
+def count_new_contacts(safety: SafetyCounters, sim_world: Any, grasp_target: str | None,
+                       stack_area: StackArea | None = None) -> None:
+    """Add the collisions that began this tick to `safety` (`grasp_target`: the planned grasp's body name;
+    `stack_area`: where a piece set down on another is building, see side_contacts)."""
     now = float(sim_world.data.time)
     pairs = contact_pairs(sim_world)
     gripped = gripped_pieces(pairs)
     touching = robot_contacts(pairs, grasp_target)
-    pieces_touching = side_contacts(sim_world)
+    pieces_touching = side_contacts(sim_world, stack_area)
     new = touching - safety._touching
-    new |= carried_contacts(pieces_touching, safety._pieces_touching, gripped)
+    # Gripped now or a tick ago: the impact that knocks a piece jolts the carried one off a finger pad for that
+    # tick (seed 81229: L's tilt hit B, uncounted).
+    new |= carried_contacts(pieces_touching, safety._pieces_touching, gripped | safety._gripped)
     for pair in new:
         robot_body, other = pair
         if robot_body in FINGER_BODIES and other.startswith("piece_"):
@@ -127,6 +139,7 @@ def count_new_contacts(safety: SafetyCounters, sim_world: Any, grasp_target: str
             _count(safety, pair)
     safety._touching = touching
     safety._pieces_touching = pieces_touching
+    safety._gripped = gripped
 
 
 def _count(safety: SafetyCounters, pair: tuple[str, str]) -> None:

@@ -236,6 +236,7 @@ class Run:
     fault_injector: Any = None
     camera: LoggedCamera | None = None
     log_feed: RunLogFeed | None = None
+    stack_area: tuple | None = None  # the figure's footprint, for the contact monitor (set on the first tick)
 
     def before_tick(self, dt: float) -> None:
         """Step physics, refresh world.robot, run the joint-limit and collision monitors, feed the log."""
@@ -252,7 +253,9 @@ class Run:
         if not limits.within_soft(robot.joints, 1e-3):
             self.safety.joint_limit_violations += 1
         target = self.world.plan.grasp.letter if self.world.plan.grasp is not None else None
-        count_new_contacts(self.safety, self.backend.world, f"piece_{target}" if target else None)
+        if self.stack_area is None and self.world.assembly.figure_cells:
+            self.stack_area = figure_footprint(self.backend.layout, self.world.assembly.figure_cells)
+        count_new_contacts(self.safety, self.backend.world, f"piece_{target}" if target else None, self.stack_area)
         if self.log_feed is not None:
             self.log_feed.feed(self.world, arm.joint_names)
 
@@ -393,6 +396,14 @@ class FaultFilteredObserver:
             centres = obs.cube_centres @ delta[:3, :3].T + delta[:3, 3]
             out.append(replace(obs, letter=det.letter, cube_centres=centres))
         return out
+
+
+def figure_footprint(layout: Any, cells: Any, pad: float = 0.005) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The (x, y) corners of the figure's cells on the table, `pad` wider a side: where pieces stack on purpose."""
+    centres = np.array([layout.cell_center(tuple(c))[:2] for c in cells]).reshape(-1, 2)
+    half = layout.cube_size / 2 + pad
+    low, high = centres.min(axis=0) - half, centres.max(axis=0) + half
+    return (float(low[0]), float(low[1])), (float(high[0]), float(high[1]))
 
 
 def _verified(run: Run) -> int:

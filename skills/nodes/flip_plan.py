@@ -34,6 +34,9 @@ TILT_BESIDE_ASSEMBLY = 0.006  # m it keeps beside them, where the tilt dips past
 # m the open gripper keeps from the other resting pieces on its way down to a pick: their estimates are 1-2 mm
 # off, and housings that passed at no margin touched a neighbour by 0.2-0.3 mm (cube seeds 60005, 60024).
 PICK_PIECE_MARGIN = 0.002
+# m the carried piece keeps from the resting pieces while tilting and lowering onto the stand: seed 81229's tilt
+# passed B's top at under 1 mm in the check (held cubes modelled axis-true, a fast joint move) and knocked it 6 cm.
+TILT_PIECE_MARGIN = 0.004
 TILT_RAISES = (0.0, 0.04, 0.08)  # m: higher lifts tried when the tilt over the assembly is not clear
 JOINT_SAMPLES = 24
 _CUBE = 0.025  # m: only for the grid's yaw, which does not depend on it
@@ -72,10 +75,10 @@ def pick_is_clear(cell: Cell, pick: np.ndarray, q_above: np.ndarray, half_open: 
 
 def set_scene(scene, layout, contents: FlipScene, extra: dict | None = None, piece_margin: float = 0.0) -> None:
     """Put into the collision scene: obstacles on the table as measured (the table, stand and fixture at its
-    height), the resting pieces (and `extra` pieces) grown by `piece_margin` a side, and the assembly."""
+    height), the resting pieces grown by `piece_margin` a side, the `extra` cubes as given, and the assembly."""
     scene.layout = replace(layout, table_height=contents.table_z)
     pieces = {k: CubeSet(v, _grid_rotation(v)) for k, v in contents.table_pieces.items()}
-    scene.set_cell_contents(dict(pieces, **(extra or {})), list(contents.assembly_cubes), piece_margin)
+    scene.set_cell_contents(pieces, list(contents.assembly_cubes), piece_margin, extra)
 
 
 def _grid_rotation(centres: np.ndarray) -> np.ndarray:
@@ -172,7 +175,7 @@ def _plan_flip_from(cell: Cell, grid: RestingGrid, flip: StandFlip, centres: np.
                 rise = straight_line(kin, back.joints[-1], up)
                 if not rise.ok or not _guard_ok(cell, rise.joints):
                     continue
-                set_scene(scene, layout, scene_contents, _above_assembly(scene_contents))
+                set_scene(scene, layout, scene_contents, _above_assembly(scene_contents), TILT_PIECE_MARGIN)
                 scene.set_held(held_in_tcp)
                 # The lift is straight up from where the piece rests (it touches its support there).
                 carried = np.vstack([transport, lower.joints[1:]])

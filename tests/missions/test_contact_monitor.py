@@ -50,7 +50,7 @@ from trees.safety_monitor import (  # noqa: E402
     side_contacts,
 )
 
-BODIES = ["world", "link_5", L, R, "piece_A", "piece_B", "piece_C", "piece_T", "piece_Z"]
+BODIES = ["world", "link_5", L, R, "piece_A", "piece_B", "piece_C", "piece_L", "piece_T", "piece_Z"]
 
 
 class FakeSim:
@@ -63,8 +63,9 @@ class FakeSim:
         self.model = model
         self.data = SimpleNamespace(time=0.0, ncon=0, contact=None)
 
-    def touch(self, t: float, *pairs: tuple[str, str], vertical: tuple[tuple[str, str], ...] = ()) -> None:
-        """Set this tick's contacts: side on (horizontal normal) unless the pair is in `vertical`."""
+    def touch(self, t: float, *pairs: tuple[str, str], vertical: tuple[tuple[str, str], ...] = (),
+              at: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Set this tick's contacts at (x, y) `at`: side on (horizontal normal) unless the pair is in `vertical`."""
         index = {**{b: i for i, b in enumerate(BODIES)}, "table": 0}
         g = np.array([[index[a], index[b]] for a, b in pairs], dtype=int).reshape(-1, 2)
         frame = np.zeros((len(pairs), 9))
@@ -73,15 +74,18 @@ class FakeSim:
             if pair in vertical:
                 frame[i, :3] = (0.0, 0.0, -1.0)
         self.data.time, self.data.ncon = t, len(pairs)
-        self.data.contact = SimpleNamespace(geom1=g[:, 0], geom2=g[:, 1], frame=frame)
+        pos = np.zeros((len(pairs), 3))
+        pos[:, :2] = at
+        self.data.contact = SimpleNamespace(geom1=g[:, 0], geom2=g[:, 1], frame=frame, pos=pos)
 
 
 def run_ticks(ticks: list[tuple[float, list[tuple[str, str]]]], target: str | None = None,
-              vertical: tuple[tuple[str, str], ...] = ()) -> SafetyCounters:
+              vertical: tuple[tuple[str, str], ...] = (), at: tuple[float, float] = (0.0, 0.0),
+              stack_area=None) -> SafetyCounters:
     sim, safety = FakeSim(), SafetyCounters()
     for t, pairs in ticks:
-        sim.touch(t, *pairs, vertical=vertical)
-        count_new_contacts(safety, sim, target)
+        sim.touch(t, *pairs, vertical=vertical, at=at)
+        count_new_contacts(safety, sim, target, stack_area)
     return safety
 
 
@@ -110,6 +114,23 @@ def test_a_carried_piece_set_down_on_the_piece_under_it_is_not_a_hit_but_tilting
     landing, side = ("piece_Z", "piece_B"), ("piece_B", "piece_Z")
     safety = run_ticks([(0.0, grip), (0.1, [*grip, landing]), (0.2, [*grip, landing, side])], vertical=(landing,))
     assert safety.collisions == 1 and safety.collision_pairs == {("piece_Z", "piece_B")}
+
+
+def test_a_carried_piece_set_down_on_a_piece_outside_the_figure_is_a_hit():
+    grip = [(L, "piece_B"), (R, "piece_B")]
+    on_top = ("piece_B", "piece_T")
+    figure = ((0.4, -0.05), (0.5, 0.05))
+    ticks = [(0.0, grip), (0.1, [*grip, on_top])]
+    assert run_ticks(ticks, vertical=(on_top,), at=(0.45, 0.0), stack_area=figure).collisions == 0
+    assert run_ticks(ticks, vertical=(on_top,), at=(0.30, 0.25), stack_area=figure).collisions == 1
+
+
+def test_a_carried_piece_jolted_off_a_finger_by_its_impact_still_counts():
+    # Seed 81229: the tick L's tilt hit B, L touched one finger pad only; the knock went uncounted.
+    grip = [(L, "piece_L"), (R, "piece_L")]
+    safety = run_ticks([(0.0, grip), (0.05, [(L, "piece_L"), ("piece_L", "piece_B")]), (0.1, grip)],
+                       target="piece_L")
+    assert safety.collisions == 1 and safety.collision_pairs == {("piece_L", "piece_B")}
 
 
 def test_resting_pieces_touching_each_other_do_not_count():

@@ -116,3 +116,31 @@ def test_without_the_side_margin_a_tilt_passes_the_assembly_closely(cell, monkey
     monkeypatch.setattr(flip_plan, "_above_assembly",
                         lambda contents: {"above_assembly": above_only(contents)["above_assembly"]})
     assert min(approaches_beside_a_full_assembly(cell)) < 0.003  # 1.8 mm
+
+
+def approaches_to_a_column_under_the_tilt(cell) -> list[float]:
+    """The closest approach (m) of the first two flips' tilts of an L on the staging area to a two-cube column
+    under their path, where they pass it closest (seed 81229: a tilt swept L over B, two cubes tall, and knocked
+    it 6 cm)."""
+    layout, table_z = cell.layout, cell.layout.table_height
+    cube = layout.cube_size
+    grid = RestingGrid(-0.67, np.array([0.32, 0.39, table_z + cube / 2]), L_CELLS, cube)
+    centres = np.array([grid.world(np.array(c, dtype=float)) for c in L_CELLS])
+    column = np.array([[0.39, 0.17, table_z + cube / 2], [0.39, 0.17, table_z + 1.5 * cube]])
+    scene = flip_plan.FlipScene({"B": column}, np.zeros((0, 3)), table_z)
+    approaches = []
+    for flip in stand_flips(L_CELLS, cube, layout.regrasp_stand)[:2]:
+        plan, _ = flip_plan.plan_flip(cell, grid, flip, centres, cell.arm.joint_positions(), scene, "L", table_z, 1)
+        if plan is not None:
+            approaches.append(closest_approach(cell, plan, centres, column, cube))
+    return approaches
+
+
+def test_every_tilt_keeps_the_margin_from_the_resting_pieces(cell):
+    approaches = approaches_to_a_column_under_the_tilt(cell)
+    assert approaches and min(approaches) > flip_plan.TILT_PIECE_MARGIN - 0.001, approaches
+
+
+def test_without_the_piece_margin_a_tilt_passes_a_resting_piece_closely(cell, monkeypatch):
+    monkeypatch.setattr(flip_plan, "TILT_PIECE_MARGIN", 0.0)
+    assert min(approaches_to_a_column_under_the_tilt(cell)) < 0.0035  # 3.0 mm

@@ -192,13 +192,14 @@ class CollisionScene:
         return found
 
     def set_cell_contents(self, table_cubes: dict | None = None, assembly_cubes: list | None = None,
-                          piece_margin: float = 0.0) -> None:
+                          piece_margin: float = 0.0, fixed_cubes: dict | None = None) -> None:
         """Table, fixture, the cubes of each piece on the table ({id: CubeSet, or centres if axis-aligned}),
-        grown by `piece_margin` (m) a side, and of the assembly (centres)."""
+        grown by `piece_margin` (m) a side, more cubes in the same form not grown, and the assembly (centres)."""
         s = self.layout.cube_size
-        slack = CUBE_CONTACT_SLACK - piece_margin
         obstacles = layout_obstacles(self.layout)
-        for piece_id, cubes in (table_cubes or {}).items():
+        grown = [(cubes, piece_id, CUBE_CONTACT_SLACK - piece_margin) for piece_id, cubes in (table_cubes or {}).items()]
+        grown += [(cubes, piece_id, CUBE_CONTACT_SLACK) for piece_id, cubes in (fixed_cubes or {}).items()]
+        for cubes, piece_id, slack in grown:
             if isinstance(cubes, CubeSet):
                 obstacles += cube_obstacles(cubes.centers, s, f"piece:{piece_id}", slack, cubes.rotation)
             else:
