@@ -122,9 +122,11 @@ def count_new_contacts(safety: SafetyCounters, sim_world: Any, grasp_target: str
     touching = robot_contacts(pairs, grasp_target)
     pieces_touching = side_contacts(sim_world, stack_area)
     new = touching - safety._touching
-    # Gripped now or a tick ago: the impact that knocks a piece jolts the carried one off a finger pad for that
-    # tick (seed 81229: L's tilt hit B, uncounted).
-    new |= carried_contacts(pieces_touching, safety._pieces_touching, gripped | safety._gripped)
+    # Gripped now, or a tick ago and still on one finger: the impact that knocks a piece jolts the carried one off
+    # a finger pad for that tick (seed 81229: L's tilt hit B, uncounted). A released piece is off both fingers.
+    on_a_finger = {b for a, b in pairs if a in FINGER_BODIES} | {a for a, b in pairs if b in FINGER_BODIES}
+    jolted = safety._gripped & on_a_finger
+    new |= carried_contacts(pieces_touching, safety._pieces_touching, gripped | jolted)
     for pair in new:
         robot_body, other = pair
         if robot_body in FINGER_BODIES and other.startswith("piece_"):

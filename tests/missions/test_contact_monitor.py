@@ -196,3 +196,10 @@ def test_side_contacts_reads_the_normals_stacked_is_not_side_on():
 
     assert pieces_at("0 0 0.0748") == set()  # B resting on A
     assert pieces_at("0.0499 0 0.0249") == {("piece_A", "piece_B")}  # B beside A, touching side on
+
+
+def test_a_released_piece_settling_against_its_neighbour_is_not_a_hit():
+    # Released from both fingers, a piece drops its last 2 mm into its cells and touches the piece beside it: a
+    # rule that counted every piece gripped the tick before counted 2-4 such "hits" in every trial (seed 93003).
+    grip = [(L, "piece_T"), (R, "piece_T")]
+    assert run_ticks([(0.0, grip), (0.05, [("piece_T", "piece_Z")])], target="piece_T").collisions == 0
