@@ -9,15 +9,15 @@ between
 - a finger and anything but the piece it grips (the planned grasp's piece, or a piece both fingers touch); a
   finger that touches a piece nobody planned to grip counts only if the piece is not gripped by both fingers
   within `FIRST_TOUCH_GRACE_S` (a take-out's first finger reaching its piece is a grasp, not a collision);
-- a carried piece (gripped by both fingers) and another piece, placed or resting, touching side on (a piece that
+- a carried piece (gripped by both fingers, or gripped the tick before and still on one finger: an impact jolts
+  it off a pad for that tick, seed 81229) and another piece, placed or resting, touching side on (a piece that
   already touched the other before it was gripped, e.g. resting side by side on the table, is not a new contact).
 The carried piece touching the table, the stand or the fixture is not counted, nor a piece of the figure under it
 (a contact normal within 30 deg of vertical, inside the figure's footprint): setting a piece down on them is the
 task, and cubes 2 % larger than nominal make a piece touch its support a little before the release (seed 7).
-Outside the footprint a carried piece coming down on a resting one counts. A piece gripped the tick before counts
-as carried: the impact jolts it off a finger pad (seed 81229: a flip's tilt knocked B 6 cm away, uncounted). A carried piece that lands on a wrong piece far above its seat tilts in the grip and then touches it
-side on, which counts. World geoms are named by geom (table,
-regrasp_stand, fixture_x, ...), the rest by body.
+Outside the footprint a carried piece coming down on a resting one counts. A carried piece that lands on a wrong
+piece far above its seat tilts in the grip and then touches it side on, which counts. World geoms are named by
+geom (table, regrasp_stand, fixture_x, ...), the rest by body.
 """
 
 from __future__ import annotations
