@@ -398,9 +398,12 @@ class FaultFilteredObserver:
         return out
 
 
-def figure_footprint(layout: Any, cells: Any, pad: float = 0.005) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The (x, y) corners of the figure's cells on the table, `pad` wider a side: where pieces stack on purpose."""
-    centres = np.array([layout.cell_center(tuple(c))[:2] for c in cells]).reshape(-1, 2)
+def figure_footprint(layout: Any, cells: Any, pad: float = 0.01) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The (x, y) corners of the figure's cells where they are built (spaced wider than a cube), `pad` wider a side
+    (a placed piece may sit a few mm off its cells): where pieces stack on purpose."""
+    from skills.nodes.geometry import assembly_point
+
+    centres = np.array([assembly_point(layout, c)[:2] for c in cells]).reshape(-1, 2)
     half = layout.cube_size / 2 + pad
     low, high = centres.min(axis=0) - half, centres.max(axis=0) + half
     return (float(low[0]), float(low[1])), (float(high[0]), float(high[1]))

@@ -203,3 +203,19 @@ def test_a_released_piece_settling_against_its_neighbour_is_not_a_hit():
     # rule that counted every piece gripped the tick before counted 2-4 such "hits" in every trial (seed 93003).
     grip = [(L, "piece_T"), (R, "piece_T")]
     assert run_ticks([(0.0, grip), (0.05, [("piece_T", "piece_Z")])], target="piece_T").collisions == 0
+
+
+def test_the_stacking_area_covers_every_cube_of_the_figure_where_it_is_built():
+    # Session 11's first footprint took the cells at cube pitch; cells are built 3 mm wider apart, so pieces set
+    # down on the outer cells' tops stacked outside it and counted as hits (no-fault finals: 15 contacts, most not).
+    from skills.nodes.geometry import assembly_point
+    from trees.wiring import figure_footprint
+    from world_model.cell_layout import DEFAULT_LAYOUT
+    from world_model.puzzle.figure import named_figure
+
+    cells = named_figure("cube").cells
+    (x0, y0), (x1, y1) = figure_footprint(DEFAULT_LAYOUT, cells)
+    half = DEFAULT_LAYOUT.cube_size / 2 + 0.005  # a cube's top face, its piece placed 5 mm off
+    for c in cells:
+        x, y, _ = assembly_point(DEFAULT_LAYOUT, c)
+        assert x0 <= x - half and x + half <= x1 and y0 <= y - half and y + half <= y1
