@@ -92,13 +92,19 @@ def approaches_beside_a_full_assembly(cell) -> list[float]:
     assembly = np.array([assembly_point(layout, (x, y, z), table_z)
                          for x in range(3) for y in range(3) for z in range(3)])
     grid = RestingGrid(0.65, np.array([0.42, 0.38, table_z + cube / 2]), L_CELLS, cube)
+    return tilt_approaches(cell, grid, flip_plan.FlipScene({}, assembly, table_z), assembly, 6)
+
+
+def tilt_approaches(cell, grid: RestingGrid, scene, obstacle: np.ndarray, flips: int) -> list[float]:
+    """The closest approach (m) to the `obstacle` cubes of each planned tilt of the L lying on `grid`, over its
+    first `flips` stand flips (those without a plan left out)."""
+    layout, table_z = cell.layout, cell.layout.table_height
     centres = np.array([grid.world(np.array(c, dtype=float)) for c in L_CELLS])
-    scene = flip_plan.FlipScene({}, assembly, table_z)
     approaches = []
-    for flip in stand_flips(L_CELLS, cube, layout.regrasp_stand)[:6]:
+    for flip in stand_flips(L_CELLS, layout.cube_size, layout.regrasp_stand)[:flips]:
         plan, _ = flip_plan.plan_flip(cell, grid, flip, centres, cell.arm.joint_positions(), scene, "L", table_z, 1)
         if plan is not None:
-            approaches.append(closest_approach(cell, plan, centres, assembly, cube))
+            approaches.append(closest_approach(cell, plan, centres, obstacle, layout.cube_size))
     return approaches
 
 
@@ -125,15 +131,8 @@ def approaches_to_a_column_under_the_tilt(cell) -> list[float]:
     layout, table_z = cell.layout, cell.layout.table_height
     cube = layout.cube_size
     grid = RestingGrid(-0.67, np.array([0.32, 0.39, table_z + cube / 2]), L_CELLS, cube)
-    centres = np.array([grid.world(np.array(c, dtype=float)) for c in L_CELLS])
     column = np.array([[0.39, 0.17, table_z + cube / 2], [0.39, 0.17, table_z + 1.5 * cube]])
-    scene = flip_plan.FlipScene({"B": column}, np.zeros((0, 3)), table_z)
-    approaches = []
-    for flip in stand_flips(L_CELLS, cube, layout.regrasp_stand)[:2]:
-        plan, _ = flip_plan.plan_flip(cell, grid, flip, centres, cell.arm.joint_positions(), scene, "L", table_z, 1)
-        if plan is not None:
-            approaches.append(closest_approach(cell, plan, centres, column, cube))
-    return approaches
+    return tilt_approaches(cell, grid, flip_plan.FlipScene({"B": column}, np.zeros((0, 3)), table_z), column, 2)
 
 
 def test_every_tilt_keeps_the_margin_from_the_resting_pieces(cell):
