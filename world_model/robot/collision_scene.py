@@ -197,9 +197,9 @@ class CollisionScene:
         grown by `piece_margin` (m) a side, more cubes in the same form not grown, and the assembly (centres)."""
         s = self.layout.cube_size
         obstacles = layout_obstacles(self.layout)
-        grown = [(cubes, piece_id, CUBE_CONTACT_SLACK - piece_margin) for piece_id, cubes in (table_cubes or {}).items()]
-        grown += [(cubes, piece_id, CUBE_CONTACT_SLACK) for piece_id, cubes in (fixed_cubes or {}).items()]
-        for cubes, piece_id, slack in grown:
+        cube_sets = [(cubes, piece_id, CUBE_CONTACT_SLACK - piece_margin) for piece_id, cubes in (table_cubes or {}).items()]
+        cube_sets += [(cubes, piece_id, CUBE_CONTACT_SLACK) for piece_id, cubes in (fixed_cubes or {}).items()]
+        for cubes, piece_id, slack in cube_sets:
             if isinstance(cubes, CubeSet):
                 obstacles += cube_obstacles(cubes.centers, s, f"piece:{piece_id}", slack, cubes.rotation)
             else:
