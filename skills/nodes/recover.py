@@ -109,6 +109,16 @@ def set_down_grasp_z(pick_z: float, support_z: float | None, floor: float, flip:
     return height + (cube_size if flip else 0.0)
 
 
+def held_set_down_centres(pick_tcp: np.ndarray, centres_at_pick: np.ndarray, down_tcp: np.ndarray, floor: float,
+                          cube_size: float) -> np.ndarray:
+    """Where a held piece's cubes rest once it is released with the TCP at `down_tcp` (dead reckoning: rigid in
+    the grip since the pick at `pick_tcp`, where they were `centres_at_pick`), dropped onto the table at `floor`."""
+    in_hand = (np.asarray(centres_at_pick, dtype=float) - pick_tcp[:3, 3]) @ pick_tcp[:3, :3]
+    centres = in_hand @ down_tcp[:3, :3].T + down_tcp[:3, 3]
+    centres[:, 2] += floor + cube_size / 2 - float(np.min(centres[:, 2]))
+    return centres
+
+
 @register_node
 class Recover(StatefulAction):
     """Classifies world.failures.pending and acts: set a held piece down, then re-perceive, re-grasp, choose
@@ -239,6 +249,7 @@ class Recover(StatefulAction):
         width = plan.grasp.width if plan.grasp is not None else cell.gripper.width()
         open_width = min(width + 2 * m.finger_clearance, RG2.stroke_max)
         high = cell.layout.table_height + m.transport_height
+        self._set_down_booking = None
         return [Step("release", "open", width=open_width),
                 Step("rise", "line", tcp=at_height(tcp, max(high, tcp[2, 3])))]
 
@@ -411,6 +422,13 @@ class Recover(StatefulAction):
         x, y = free_spot(cell.layout.staging, occupied, margin=0.05)
         high = cell.layout.table_height + m.transport_height
         down = top_down_pose(np.array([x, y, grasp_height + m.release_clearance]), yaw_of(tcp))
+        # Booked where it goes down (seed 91000: Z, set down after a failed insertion and never booked, had L set
+        # down on top of it by the take-out that followed; neither was recognised again and both were lost).
+        self._set_down_booking = None
+        held = pieces.estimates.get(plan.grasp.letter) if plan.grasp is not None else None
+        if held is not None and held.location is PieceLocation.IN_GRIPPER and len(held.cube_centres):
+            self._set_down_booking = (plan.grasp.letter, held_set_down_centres(
+                plan.grasp.pick_tcp, held.cube_centres, down, floor, held.cube_size))
         open_width = min(cell.gripper.width() + 2 * m.finger_clearance, RG2.stroke_max)
         return [
             Step("lift_out", "line", tcp=at_height(tcp, max(high, tcp[2, 3]))),
@@ -455,7 +473,11 @@ class Recover(StatefulAction):
                 return FAILURE
             elif plan.grasp is not None and plan.grasp.letter in self.read("pieces").estimates \
                     and self.read("pieces").estimates[plan.grasp.letter].location is PieceLocation.IN_GRIPPER:
-                self.read("pieces").set_location(plan.grasp.letter, PieceLocation.UNKNOWN)
+                booking = getattr(self, "_set_down_booking", None)
+                if booking is not None and booking[0] == plan.grasp.letter:
+                    set_down(self.read("pieces"), *booking, self.clock.now())
+                else:
+                    self.read("pieces").set_location(plan.grasp.letter, PieceLocation.UNKNOWN)
         if getattr(self, "giving_up", False):
             return FAILURE
         if self.take_out_queue:

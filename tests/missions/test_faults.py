@@ -11,9 +11,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from skills.nodes.recover import Recover
+from trees.engine import Status
 from trees.wiring import build_run, execute
+from world_model.puzzle.pieces import piece_by_name
+from world_model.state import PieceLocation
 
 MISSION = Path(__file__).with_name("place_one.yaml")
 
@@ -93,6 +98,33 @@ def test_an_operator_stop_mid_motion_sets_the_held_piece_down_and_the_piece_is_p
     assert [r[2] for r in report.remedies] == ["wait_and_retry"]
     assert report.success and report.pieces_placed == 1 and report.verified_placed == 1
     assert report.collisions == 0 and report.joint_limit_violations == 0
+
+
+def test_a_piece_set_down_by_recover_is_booked_where_it_lies(monkeypatch):
+    # Seed 91000: Z, set down after a failed insertion, stayed unbooked until the next look; the take-out that came
+    # first set L down on the same free spot, on top of Z, and neither was recognised again.
+    when, duration = MID_MOTION_STOPS["transport"]
+    run = build_run(MISSION, overrides={"faults": [{"when": when, "fault": "operator_stop",
+                                                    "params": {"duration": duration}}]})
+    booked = []
+    on_running = Recover.on_running
+
+    def spy(self):
+        status = on_running(self)
+        if status is Status.SUCCESS:
+            truth = run.backend.ground_truth()
+            pose, size = truth.piece_poses["V"], truth.domain.pieces["V"].cube_size
+            true = np.array(piece_by_name("V").cells, dtype=float) * size @ pose[:3, :3].T + pose[:3, 3]
+            booked.append((self.read("pieces").estimates["V"], true))
+        return status
+
+    monkeypatch.setattr(Recover, "on_running", spy)
+    report = execute(run)
+    assert report.success and [r[2] for r in report.remedies] == ["wait_and_retry"]
+    (estimate, true), = booked
+    assert estimate.location is PieceLocation.ON_TABLE
+    error = np.linalg.norm(estimate.cube_centres[:, None] - true[None], axis=2).min(axis=1).max()
+    assert error < 0.01  # dead reckoning from the grip: within the booked 1 cm sigma
 
 
 CAMERA_MISSION = Path(__file__).with_name("place_one_camera.yaml")

@@ -1,10 +1,13 @@
 """Recover's set-down of a held piece: the piece goes down as high in the grip as it was picked, on the table
-that was measured (seed 71296: on a table 6 mm up, the fingers pressed into it after every stop)."""
+that was measured (seed 71296: on a table 6 mm up, the fingers pressed into it after every stop), and is booked
+where it lies."""
 
+import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from skills.nodes.recover import set_down_grasp_z
+from skills.nodes.geometry import top_down_pose
+from skills.nodes.recover import held_set_down_centres, set_down_grasp_z
 
 CUBE = 0.025
 heights = st.floats(-0.01, 0.01)
@@ -25,3 +28,20 @@ def test_a_piece_picked_from_the_stand_goes_down_on_the_table_as_high_in_the_gri
 def test_a_flip_cut_short_goes_down_a_cube_higher_and_no_support_means_the_table():
     assert abs(set_down_grasp_z(0.0185, 0.006, 0.006, True, CUBE) - (0.0185 + CUBE)) < 1e-12
     assert abs(set_down_grasp_z(0.0185, None, 0.006, False, CUBE) - 0.0185) < 1e-12
+
+
+@given(st.floats(-3.2, 3.2), st.floats(-3.2, 3.2), st.floats(-0.3, 0.3), st.floats(-0.3, 0.3), heights)
+def test_a_set_down_piece_is_booked_rigidly_moved_with_the_grip_and_resting_on_the_table(yaw_pick, yaw_down, x, y, floor):
+    def tcp(yaw, position):
+        return top_down_pose(np.asarray(position, dtype=float), yaw)
+
+    centres = np.array([[0.30, 0.10, 0.0125], [0.325, 0.10, 0.0125], [0.30, 0.125, 0.0125], [0.30, 0.125, 0.0375]])
+    pick = tcp(yaw_pick, [0.31, 0.11, 0.02])
+    down = tcp(yaw_down, [x, y, floor + 0.05])
+    booked = held_set_down_centres(pick, centres, down, floor, CUBE)
+    distances = np.linalg.norm(centres[:, None] - centres[None], axis=2)
+    assert np.allclose(np.linalg.norm(booked[:, None] - booked[None], axis=2), distances, atol=1e-9)
+    assert abs(booked[:, 2].min() - (floor + CUBE / 2)) < 1e-9
+    # The grasp point stays over the same spot of the piece: the TCP's offset from the cubes turns with the grip.
+    assert np.allclose(booked.mean(axis=0)[:2] - down[:2, 3],
+                       (down[:3, :3] @ pick[:3, :3].T @ (centres.mean(axis=0) - pick[:3, 3]))[:2], atol=1e-9)
