@@ -61,6 +61,8 @@ from world_model.state import OperatorCommand, PieceLocation, set_down, take_out
 
 TAKE_OUT_GRIP_STEP = 3  # index of the grip among take_out_steps: a failure before it leaves the piece in place
 MAX_BACKTRACKS = 2  # dead ends undone per run by taking the last placed piece out again
+SET_DOWN_SPOTS_TRIED = 20  # staging spots checked for a clear set-down, farthest from the other pieces first
+SET_DOWN_PIECE_MARGIN = 0.01  # m: a set-down piece's cubes from the other pieces', beyond a cube's diagonal
 MAX_SET_DOWNS = 3  # set-downs of a held piece started by one Recover (each cut short by a stop is started again)
 
 
@@ -84,18 +86,32 @@ def backtrack_letters(layout, assembly, grids) -> tuple[str, ...]:
 RUNNING, SUCCESS, FAILURE = Status.RUNNING, Status.SUCCESS, Status.FAILURE
 
 
-def free_spot(area, occupied_xy: np.ndarray, margin: float, step: float = 0.02) -> tuple[float, float]:
-    """The point of `area` (shrunk by `margin`) farthest from every occupied point."""
+def free_spots(area, occupied_xy: np.ndarray, margin: float, step: float = 0.02) -> list[tuple[float, float]]:
+    """The grid points of `area` (shrunk by `margin`, `step` apart), farthest from every occupied point first
+    (the area's centre alone when nothing is occupied)."""
     cx, cy = area.center
+    if len(occupied_xy) == 0:
+        return [(float(cx), float(cy))]
     hx, hy = area.size[0] / 2 - margin, area.size[1] / 2 - margin
     xs = np.arange(cx - hx, cx + hx + 1e-9, step)
     ys = np.arange(cy - hy, cy + hy + 1e-9, step)
     grid = np.array([(x, y) for x in xs for y in ys])
-    if len(occupied_xy) == 0:
-        return float(cx), float(cy)
     d = np.min(np.linalg.norm(grid[:, None] - occupied_xy[None], axis=2), axis=1)
-    best = grid[int(np.argmax(d))]
-    return float(best[0]), float(best[1])
+    return [(float(x), float(y)) for x, y in grid[np.argsort(-d, kind="stable")]]
+
+
+def free_spot(area, occupied_xy: np.ndarray, margin: float, step: float = 0.02) -> tuple[float, float]:
+    """The point of `area` (shrunk by `margin`) farthest from every occupied point."""
+    return free_spots(area, occupied_xy, margin, step)[0]
+
+
+def cubes_apart(centres: np.ndarray, others: np.ndarray, cube_size: float, margin: float) -> bool:
+    """Whether every cube of `centres` keeps `margin` from every cube of `others`, whatever their yaws (centre
+    distances of at least a cube's diagonal plus the margin)."""
+    if len(centres) == 0 or len(others) == 0:
+        return True
+    distance = np.linalg.norm(np.asarray(centres)[:, None] - np.asarray(others)[None], axis=2)
+    return bool(distance.min() >= cube_size * np.sqrt(2.0) + margin)
 
 
 def set_down_grasp_z(pick_z: float, support_z: float | None, floor: float, flip: bool, cube_size: float) -> float:
@@ -419,17 +435,18 @@ class Recover(StatefulAction):
                                             plan.grasp.kind == "flip", cell.layout.cube_size)
         known = [e.cube_centres[:, :2] for e in pieces.estimates.values() if e.location is PieceLocation.ON_TABLE]
         occupied = np.concatenate(known) if known else np.zeros((0, 2))
-        x, y = free_spot(cell.layout.staging, occupied, margin=0.05)
         high = cell.layout.table_height + m.transport_height
-        down = top_down_pose(np.array([x, y, grasp_height + m.release_clearance]), yaw_of(tcp))
+        open_width = min(cell.gripper.width() + 2 * m.finger_clearance, RG2.stroke_max)
+        held = pieces.estimates.get(plan.grasp.letter) if plan.grasp is not None else None
+        if held is None or held.location is not PieceLocation.IN_GRIPPER or not len(held.cube_centres):
+            held = None
+        spots = free_spots(cell.layout.staging, occupied, margin=0.05)
+        down = self._clear_set_down(cell, spots, held, grasp_height + m.release_clearance, yaw_of(tcp), high,
+                                    open_width / 2, floor)
         # Booked where it goes down (seed 91000: Z, set down after a failed insertion and never booked, had L set
         # down on top of it by the take-out that followed; neither was recognised again and both were lost).
-        self._set_down_booking = None
-        held = pieces.estimates.get(plan.grasp.letter) if plan.grasp is not None else None
-        if held is not None and held.location is PieceLocation.IN_GRIPPER and len(held.cube_centres):
-            self._set_down_booking = (plan.grasp.letter, held_set_down_centres(
-                plan.grasp.pick_tcp, held.cube_centres, down, floor, held.cube_size))
-        open_width = min(cell.gripper.width() + 2 * m.finger_clearance, RG2.stroke_max)
+        self._set_down_booking = None if held is None else (held.letter, held_set_down_centres(
+            plan.grasp.pick_tcp, held.cube_centres, down, floor, held.cube_size))
         return [
             Step("lift_out", "line", tcp=at_height(tcp, max(high, tcp[2, 3]))),
             Step("to_set_down", "joint", tcp=at_height(down, high)),
@@ -437,6 +454,26 @@ class Recover(StatefulAction):
             Step("release", "open", width=open_width),
             Step("retract", "line", tcp=at_height(down, high)),
         ]
+
+    def _clear_set_down(self, cell, spots, held, release_z: float, yaw: float, high: float, half_open: float,
+                        floor: float, tries: int = SET_DOWN_SPOTS_TRIED) -> np.ndarray:
+        """The release pose over the first of `spots` where the open gripper keeps PICK_PIECE_MARGIN from the other
+        pieces and the held piece's cubes (dead reckoning) a margin from theirs; the first spot when none does.
+        The farthest spot alone put the housing onto a T standing 86 mm away (seed 91251)."""
+        poses = [top_down_pose(np.array([x, y, release_z]), yaw) for x, y in spots[:tries]]
+        letter = held.letter if held is not None else ""
+        contents = flip_scene(self.read("pieces"), self.read("assembly"), cell.layout, letter, floor)
+        others = np.concatenate([c for c in contents.table_pieces.values()]) if contents.table_pieces else np.zeros((0, 3))
+        plan, q_now = self.read("plan"), cell.arm.joint_positions()
+        for down in poses:
+            if held is not None:
+                centres = held_set_down_centres(plan.grasp.pick_tcp, held.cube_centres, down, floor, held.cube_size)
+                if not cubes_apart(centres, others, held.cube_size, SET_DOWN_PIECE_MARGIN):
+                    continue
+            q_above = joint_goal(cell, at_height(down, high), q_now, any_closing_direction=False)[0]
+            if q_above is not None and pick_is_clear(cell, down, q_above, half_open, contents):
+                return down
+        return poses[0]
 
     def on_running(self) -> Status:
         """Finish the set-down, then the remedy."""
