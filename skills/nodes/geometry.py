@@ -318,6 +318,17 @@ def cells_beside_figure(cells: Iterable[Cell], figure_cells: Iterable[Cell]) -> 
     return tuple(sorted(beside))
 
 
+def stray_owner(placed: Iterable[tuple[str, Iterable[Cell]]], cell: Cell) -> str | None:
+    """The piece placed last among `placed` ((letter, cells) in placement order) with a cell sharing a face with
+    `cell`, where stray matter was seen (None when no placed piece touches it)."""
+    cell = tuple(int(v) for v in cell)
+    owner = None
+    for letter, cells in placed:
+        if any(sum(abs(int(a) - b) for a, b in zip(c, cell, strict=True)) == 1 for c in cells):
+            owner = letter
+    return owner
+
+
 def has_transfer(grid: RestingGrid, target_cells: Iterable[Cell], occupied: frozenset[Cell],
                  layout: CellLayout) -> bool:
     """Whether some top-down transfer moves the resting piece onto `target_cells` (the graspable predicate)."""

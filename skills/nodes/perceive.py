@@ -21,7 +21,7 @@ from skills.nodes.base import (
     cell_of,
     report,
 )
-from skills.nodes.geometry import assembly_point, cells_beside_figure, measured_offset
+from skills.nodes.geometry import Cell, assembly_point, cells_beside_figure, measured_offset, stray_owner
 from skills.nodes.look import camera_mounting, capture_view, jumped_letters, update_estimates, view_tcp
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height
 from trees.engine import Param, Port, StatefulAction, Status, register_node
@@ -387,12 +387,19 @@ class Verify(_Look):
         off += self._earlier_pieces_off(checks[:-1], fits_only=bool(off))
         # One symptom per piece: a piece already found off its cells leaves stray points too, and a second
         # `misplaced` would spend its take-out budget twice (seed 30124's Z, on top of its neighbours).
-        if (stray is not None and len(stray) >= self.params["max_stray_points"]
-                and all(letter != last.letter for _, letter, _ in off)):
-            where = ", ".join(f"{1000 * v:.0f}" for v in np.median(stray, axis=0))
-            off.append((self.params["tolerance"], last.letter,
-                        f"after placing {last.letter}: {len(stray)} surface points in cells that should be empty "
-                        f"(median at {where} mm): another piece than the planned one, or a piece out of its cells"))
+        if stray is not None and len(stray) >= self.params["max_stray_points"]:
+            median = np.median(stray, axis=0)
+            where = ", ".join(f"{1000 * v:.0f}" for v in median)
+            # Matter beside an earlier piece only (seed 90271: L crept 8 mm after its Verify; its cube in an empty
+            # cell was blamed on each newer piece in turn, nine take-outs, then the run gave up).
+            owner = stray_owner([(p.letter, p.cells) for p in assembly.placed], self._stray_cell(median, table_z))
+            blamed = last.letter if owner is None else owner
+            if all(letter != blamed for _, letter, _ in off):
+                why = ("another piece than the planned one, or a piece out of its cells" if blamed == last.letter
+                       else f"beside {blamed} only: {blamed} out of its cells")
+                off.append((self.params["tolerance"], blamed,
+                            f"after placing {last.letter}: {len(stray)} surface points in cells that should be "
+                            f"empty (median at {where} mm): {why}"))
         if not off:
             return SUCCESS
         if self.params["confirm"] and not self._confirming:
@@ -406,6 +413,14 @@ class Verify(_Look):
         failures = [report(self, "misplaced", message, letter) for _, letter, message in off]
         self.read("failures").pending = failures[0]
         return FAILURE
+
+    def _stray_cell(self, point: np.ndarray, table_z: float | None) -> Cell:
+        """The figure cell, or cell beside the last piece outside the figure, whose centre is nearest `point`."""
+        cell, assembly = cell_of(self), self.read("assembly")
+        beside = cells_beside_figure(assembly.placed[-1].cells, assembly.figure_cells) if assembly.placed else ()
+        candidates = [*assembly.figure_cells, *beside]
+        centres = np.array([assembly_point(cell.layout, c, table_z) for c in candidates])
+        return tuple(int(v) for v in candidates[int(np.argmin(np.linalg.norm(centres - point, axis=1)))])
 
     def _stray_points(self, views, table_z: float | None) -> np.ndarray | None:
         """The observer's surface points in the figure's cells that no placed piece should fill (None when the
