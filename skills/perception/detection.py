@@ -456,6 +456,7 @@ def _split_by_subtraction(
     # pieces in all, split again.
     level = _level_mask(segment, plane)
     margin = settings.registration.inlier_distance + 0.001
+    found: dict[str, _Candidate] = {}  # the best acceptable fit of each letter to a part or a core
     for parts in (2, 3):
         splits = (split_level_faces_by_color(segment, level, parts), split_by_color(segment, parts))
         # Whole parts first (their fits take more of the piece's points), then their cores.
@@ -467,6 +468,8 @@ def _split_by_subtraction(
             if not candidates or not _acceptable(candidates[0], settings):
                 continue
             best = candidates[0]
+            if best.hypothesis.letter not in found or best.score > found[best.hypothesis.letter].score:
+                found[best.hypothesis.letter] = best
             distance, _ = models[best.hypothesis.letter].tree.query(apply(invert(best.fit.pose), segment.points))
             mine = distance < margin
             own, rest = (Segment(segment.points[m], None if segment.colors is None else segment.colors[m])
@@ -483,6 +486,23 @@ def _split_by_subtraction(
                 split = _split_by_subtraction(rest, plane, table, views, models, settings, rng, pieces_left - 1)
                 if split:
                     return [(own, own_candidates), *split]
+    return _pair_of_part_fits(segment, found, models, views, settings) if pieces_left > 2 else []
+
+
+def _pair_of_part_fits(
+    segment: Segment, found: dict[str, _Candidate], models: dict[str, PieceModel], views: Sequence[DepthView],
+    settings: DetectionSettings,
+) -> list[tuple[Segment, list[_Candidate]]]:
+    # Two pieces at an angle where a part fits one piece and another part's core the other, while the rest
+    # after either fit keeps side faces of that piece by the contact and fits nothing (trial seed 101033: a V
+    # knocked against an upright Z, both unseen for the rest of the run): two fits share the points out.
+    ranked = sorted(found.values(), key=lambda c: -c.score)
+    for i, first in enumerate(ranked):
+        for second in ranked[i + 1:]:
+            result = _partition_by_fits(segment, [(first.hypothesis, first.fit), (second.hypothesis, second.fit)],
+                                        models, views, settings)
+            if result:
+                return result
     return []
 
 
@@ -543,23 +563,32 @@ def _split_by_shape(
                 points = points[rng.choice(len(points), settings.max_fit_points, replace=False)]
             fits.append((hypothesis, register_to_model(points, model, hypothesis.pose, settings.registration)))
         else:
-            # Each point goes to the fitted piece whose surface it is nearest.
-            distances = np.column_stack([
-                models[h.letter].tree.query(apply(invert(f.pose), segment.points))[0] for h, f in fits
-            ])
-            owner = np.argmin(distances, axis=1)
-            result = []
-            for k, (hypothesis, fit) in enumerate(fits):
-                mine = owner == k
-                part = Segment(segment.points[mine], None if segment.colors is None else segment.colors[mine])
-                coverage = _coverage(models[hypothesis.letter], fit.pose, views)
-                candidate = _Candidate(hypothesis, _refit_quality(part.points, models[hypothesis.letter], fit), coverage)
-                if not _acceptable(candidate, settings):
-                    break
-                result.append((part, [candidate]))
-            else:
+            result = _partition_by_fits(segment, fits, models, views, settings)
+            if result:
                 return result
     return []
+
+
+def _partition_by_fits(
+    segment: Segment, fits: Sequence[tuple[Hypothesis, ModelFit]], models: dict[str, PieceModel],
+    views: Sequence[DepthView], settings: DetectionSettings,
+) -> list[tuple[Segment, list[_Candidate]]]:
+    # Each point goes to the fitted piece whose surface it is nearest; every piece must stay acceptable on its
+    # own points (else []).
+    distances = np.column_stack([
+        models[h.letter].tree.query(apply(invert(f.pose), segment.points))[0] for h, f in fits
+    ])
+    owner = np.argmin(distances, axis=1)
+    result = []
+    for k, (hypothesis, fit) in enumerate(fits):
+        mine = owner == k
+        part = Segment(segment.points[mine], None if segment.colors is None else segment.colors[mine])
+        coverage = _coverage(models[hypothesis.letter], fit.pose, views)
+        candidate = _Candidate(hypothesis, _refit_quality(part.points, models[hypothesis.letter], fit), coverage)
+        if not _acceptable(candidate, settings):
+            return []
+        result.append((part, [candidate]))
+    return result
 
 
 def _refit_quality(points: np.ndarray, model: PieceModel, fit: ModelFit) -> ModelFit:
