@@ -63,6 +63,16 @@ def _run_until(proc: subprocess.Popen[str], seconds: float) -> list[float]:
     return written
 
 
+def _assert_kept(kept_times: list[float], written: list[float]) -> None:
+    # Nothing is missing: every sample written is there, or one less than the 100 Hz throttle's 0.01 s before
+    # it. Not a bound on the gaps: at load 6-8 the loop itself pauses for more than 0.05 s, and that failed a
+    # full-suite run.
+    kept = np.asarray(kept_times)
+    for t in written:
+        before = int(np.searchsorted(kept, t + 1e-4)) - 1  # the last kept sample at or before t
+        assert before >= 0 and t - kept[before] <= 0.0101, (t, kept[max(before, 0)])
+
+
 def test_sigkill_then_recover_keeps_all_but_the_last_second(tmp_path: Path) -> None:
     broken, fixed = tmp_path / "killed.mcap", tmp_path / "fixed.mcap"
     proc = _start(broken)
@@ -78,16 +88,11 @@ def test_sigkill_then_recover_keeps_all_but_the_last_second(tmp_path: Path) -> N
     with open_log(fixed) as log:
         assert log.outcome[0] == "unfinished"
         _names, times, _rows = log.joint_states()
-        # The first sample is the loop's first pass: 0.06 s late in a fresh clone at load 5 (0.25 s allowed).
-        assert times == sorted(times) and times[0] == pytest.approx(0.0, abs=0.25)
+        # The first sample kept is the first written, whenever the loaded machine let the child write it (a
+        # bound on its clock time, 0.25 s, failed at nice 19 and load 7: 0.35 s).
+        assert times == sorted(times) and times[0] == pytest.approx(written[0], abs=1e-4)
         assert times[-1] >= last_written - 1.0
-        # Nothing in the middle is missing: every sample written before the last second is there, or one
-        # less than the 100 Hz throttle's 0.01 s before it. Not a bound on the gaps: at load 6-8 the loop
-        # itself pauses for more than 0.05 s, and that failed a full-suite run.
-        kept = np.asarray(times)
-        for t in (t for t in written if t <= last_written - 1.0):
-            before = int(np.searchsorted(kept, t + 1e-4)) - 1  # the last kept sample at or before t
-            assert before >= 0 and t - kept[before] <= 0.0101, (t, kept[max(before, 0)])
+        _assert_kept(times, [t for t in written if t <= last_written - 1.0])
         assert log.status_changes()[-1].time >= last_written - 1.0
     with AnyReader([fixed]) as reader:  # the salvaged file is whole for an independent reader too
         assert result.messages == sum(1 for _ in reader.messages())
@@ -96,13 +101,15 @@ def test_sigkill_then_recover_keeps_all_but_the_last_second(tmp_path: Path) -> N
 def test_ctrl_c_leaves_a_finished_file(tmp_path: Path) -> None:
     path = tmp_path / "interrupted.mcap"
     proc = _start(path)
-    _run_until(proc, 0.5)
+    written = _run_until(proc, 0.5)
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=10)
     assert proc.returncode != 0
     with open_log(path) as log:
         assert log.outcome == ("interrupted", "Ctrl-C")
-        assert log.count("/joint_states") > 20
+        # Every sample the child wrote before the interrupt is in the file (a count, > 20 in 0.5 s, failed at
+        # nice 19 and load 7: the starved loop wrote 1 and 13).
+        _assert_kept(log.joint_states()[1], written)
 
 
 def test_exception_in_the_run_finishes_the_file_with_the_error(tmp_path: Path) -> None:
