@@ -321,10 +321,10 @@ def cells_beside_figure(cells: Iterable[Cell], figure_cells: Iterable[Cell]) -> 
 def stray_owner(placed: Iterable[tuple[str, Iterable[Cell]]], cell: Cell) -> str | None:
     """The piece placed last among `placed` ((letter, cells) in placement order) with a cell sharing a face with
     `cell`, where stray matter was seen (None when no placed piece touches it)."""
-    cell = tuple(int(v) for v in cell)
+    beside = {tuple(int(c) + d for c, d in zip(cell, step, strict=True)) for step in _FACE_STEPS}
     owner = None
     for letter, cells in placed:
-        if any(sum(abs(int(a) - b) for a, b in zip(c, cell, strict=True)) == 1 for c in cells):
+        if any(tuple(int(v) for v in c) in beside for c in cells):
             owner = letter
     return owner
 

@@ -153,6 +153,7 @@ class Recover(StatefulAction):
         cell = cell_of(self)
         self.giving_up = False
         self.gripper_retried = False
+        self._set_down_booking = None  # (letter, cube centres) of a held piece being set down
         failures, plan = self.read("failures"), self.read("plan")
         if not cell.recovery:
             return FAILURE
@@ -441,12 +442,11 @@ class Recover(StatefulAction):
         if held is None or held.location is not PieceLocation.IN_GRIPPER or not len(held.cube_centres):
             held = None
         spots = free_spots(cell.layout.staging, occupied, margin=0.05)
-        down = self._clear_set_down(cell, spots, held, grasp_height + m.release_clearance, yaw_of(tcp), high,
-                                    open_width / 2, floor)
+        down, centres = self._clear_set_down(cell, spots, held, grasp_height + m.release_clearance, yaw_of(tcp),
+                                             high, open_width / 2, floor)
         # Booked where it goes down (seed 91000: Z, set down after a failed insertion and never booked, had L set
         # down on top of it by the take-out that followed; neither was recognised again and both were lost).
-        self._set_down_booking = None if held is None else (held.letter, held_set_down_centres(
-            plan.grasp.pick_tcp, held.cube_centres, down, floor, held.cube_size))
+        self._set_down_booking = None if held is None else (held.letter, centres)
         return [
             Step("lift_out", "line", tcp=at_height(tcp, max(high, tcp[2, 3]))),
             Step("to_set_down", "joint", tcp=at_height(down, high)),
@@ -456,24 +456,27 @@ class Recover(StatefulAction):
         ]
 
     def _clear_set_down(self, cell, spots, held, release_z: float, yaw: float, high: float, half_open: float,
-                        floor: float, tries: int = SET_DOWN_SPOTS_TRIED) -> np.ndarray:
+                        floor: float, tries: int = SET_DOWN_SPOTS_TRIED) -> tuple[np.ndarray, np.ndarray | None]:
         """The release pose over the first of `spots` where the open gripper keeps PICK_PIECE_MARGIN from the other
-        pieces and the held piece's cubes (dead reckoning) a margin from theirs; the first spot when none does.
-        The farthest spot alone put the housing onto a T standing 86 mm away (seed 91251)."""
-        poses = [top_down_pose(np.array([x, y, release_z]), yaw) for x, y in spots[:tries]]
+        pieces and the held piece's cubes (dead reckoning) a margin from theirs, with those cubes (None without a
+        held estimate); the first spot when none does. The farthest spot alone put the housing onto a T standing
+        86 mm away (seed 91251)."""
         letter = held.letter if held is not None else ""
         contents = flip_scene(self.read("pieces"), self.read("assembly"), cell.layout, letter, floor)
-        others = np.concatenate([c for c in contents.table_pieces.values()]) if contents.table_pieces else np.zeros((0, 3))
+        others = np.concatenate(list(contents.table_pieces.values())) if contents.table_pieces else np.zeros((0, 3))
         plan, q_now = self.read("plan"), cell.arm.joint_positions()
-        for down in poses:
-            if held is not None:
-                centres = held_set_down_centres(plan.grasp.pick_tcp, held.cube_centres, down, floor, held.cube_size)
-                if not cubes_apart(centres, others, held.cube_size, SET_DOWN_PIECE_MARGIN):
-                    continue
+        first = None
+        for x, y in spots[:tries]:
+            down = top_down_pose(np.array([x, y, release_z]), yaw)
+            centres = None if held is None else held_set_down_centres(plan.grasp.pick_tcp, held.cube_centres, down,
+                                                                       floor, held.cube_size)
+            first = first or (down, centres)
+            if centres is not None and not cubes_apart(centres, others, held.cube_size, SET_DOWN_PIECE_MARGIN):
+                continue
             q_above = joint_goal(cell, at_height(down, high), q_now, any_closing_direction=False)[0]
             if q_above is not None and pick_is_clear(cell, down, q_above, half_open, contents):
-                return down
-        return poses[0]
+                return down, centres
+        return first
 
     def on_running(self) -> Status:
         """Finish the set-down, then the remedy."""
@@ -510,7 +513,7 @@ class Recover(StatefulAction):
                 return FAILURE
             elif plan.grasp is not None and plan.grasp.letter in self.read("pieces").estimates \
                     and self.read("pieces").estimates[plan.grasp.letter].location is PieceLocation.IN_GRIPPER:
-                booking = getattr(self, "_set_down_booking", None)
+                booking = self._set_down_booking
                 if booking is not None and booking[0] == plan.grasp.letter:
                     set_down(self.read("pieces"), *booking, self.clock.now())
                 else:

@@ -30,7 +30,7 @@ def _release(node, cell, spots):
     layout, m = cell.layout, cell.motion
     release_z = layout.table_height + layout.cube_size / 2 + m.release_clearance
     high = layout.table_height + m.transport_height
-    pose = node._clear_set_down(cell, spots, None, release_z, 0.0, high, 0.02, layout.table_height)
+    pose, _ = node._clear_set_down(cell, spots, None, release_z, 0.0, high, 0.02, layout.table_height)
     return float(pose[0, 3]), float(pose[1, 3])
 
 
