@@ -489,6 +489,12 @@ def _split_by_subtraction(
     return _pair_of_part_fits(segment, found, models, views, settings) if pieces_left > 2 else []
 
 
+# A pair split invents a second piece, so both fits must agree with the views better than one piece's fit need
+# (0.75): seed 91000's first look split a 290-point fragment of A into A and a V at coverage 0.79 and 0.77 (the
+# real V lay 9 cm away); 101033's true V and Z have 0.99 and 0.92 (0.84 and 0.97 in the test's three views).
+PAIR_MIN_COVERAGE = 0.80
+
+
 def _pair_of_part_fits(
     segment: Segment, found: dict[str, _Candidate], models: dict[str, PieceModel], views: Sequence[DepthView],
     settings: DetectionSettings,
@@ -496,7 +502,7 @@ def _pair_of_part_fits(
     # Two pieces at an angle where a part fits one piece and another part's core the other, while the rest
     # after either fit keeps side faces of that piece by the contact and fits nothing (trial seed 101033: a V
     # knocked against an upright Z, both unseen for the rest of the run): two fits share the points out.
-    ranked = sorted(found.values(), key=lambda c: -c.score)
+    ranked = sorted((c for c in found.values() if c.coverage >= PAIR_MIN_COVERAGE), key=lambda c: -c.score)
     for i, first in enumerate(ranked):
         for second in ranked[i + 1:]:
             result = _partition_by_fits(segment, [(first.hypothesis, first.fit), (second.hypothesis, second.fit)],
