@@ -24,6 +24,7 @@ ASSEMBLY_IO = Port.inout("assembly", AssemblySection, "target figure and placed 
 PIECES_IN = Port.input("pieces", PiecesSection, "piece estimates")
 PIECES_IO = Port.inout("pieces", PiecesSection, "piece estimates")
 ROBOT_IN = Port.input("robot", RobotSection, "measured robot state")
+MAP_IN = Port.input("map", MapSection, "point map, camera extrinsics and the measured table height")
 MAP_IO = Port.inout("map", MapSection, "point map and camera extrinsics")
 PLAN_IO = Port.inout("plan", PlanSection, "current placement, grasp and trajectory")
 OPERATOR_IO = Port.inout("operator", OperatorSection, "the operator's last command")

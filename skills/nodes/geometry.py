@@ -78,6 +78,23 @@ def resting_grid(cube_centres: np.ndarray, cube_size: float, table_z: float) -> 
     return RestingGrid(yaw, origin, cells, cube_size)
 
 
+# m a resting piece's measured bottom may read below the measured table before it is taken as a misfit: piece
+# bottoms scatter by ~0.5 mm about the table's median (perception benchmark), a tilted fit's lowest cube by more.
+GROUND_TOLERANCE = 0.001
+
+
+def grounded(grid: RestingGrid, table_z: float | None, tolerance: float = GROUND_TOLERANCE) -> RestingGrid:
+    """The grid of a piece resting on the table, raised onto the measured table `table_z` when its bottom reads
+    more than `tolerance` below it (a piece cannot sink into the table; fault seed 101235's V near the fixture
+    was fitted 5 deg tilted, its lowest cube read 3.4 mm low, and the planned fingers came down on the fixture)."""
+    if table_z is None:
+        return grid
+    bottom = float(grid.origin[2]) - grid.cube_size / 2
+    if bottom >= table_z - tolerance:
+        return grid
+    return RestingGrid(grid.yaw, grid.origin + np.array([0.0, 0.0, table_z - bottom]), grid.cells, grid.cube_size)
+
+
 def quarter_turn_to(resting: Iterable[Cell], target: Iterable[Cell]) -> tuple[int, np.ndarray] | None:
     """(k, offset) with Rz(k * 90 deg) resting + offset == target as sets, or None (the graspable predicate)."""
     resting = np.array(list(resting), dtype=int)

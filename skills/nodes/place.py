@@ -9,13 +9,14 @@ from typing import ClassVar
 import numpy as np
 
 from skills.motion.singularity_guard import violations
-from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, PIECES_IO, PLAN_IO, cell_of, report
+from skills.nodes.base import ASSEMBLY_IO, CELL, FAILURES_IO, MAP_IN, PIECES_IO, PLAN_IO, cell_of, report
 from skills.nodes.choose import RESTING, table_grids, unseen_letters
 from skills.nodes.clearance import clearance_shift
 from skills.nodes.flip_plan import FlipScene, pick_is_clear, plan_flip
 from skills.nodes.flips import on_stand, transfer_chains
 from skills.nodes.geometry import (
     assembly_point,
+    grounded,
     neighbour_shifts,
     plan_transfers,
     slow_descent_start,
@@ -75,7 +76,7 @@ class PlanGrasp(SyncAction):
     """Plans how world.plan.placement's piece gets there: the top-down transfer when its rest allows, else the
     first flip onto the regrasp stand of the shortest flip chain the arm can execute (IK, guard, collisions)."""
 
-    PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, FAILURES_IO)
+    PORTS: ClassVar[tuple[Port, ...]] = (CELL, ASSEMBLY_IO, PIECES_IO, PLAN_IO, FAILURES_IO, MAP_IN)
 
     def execute(self) -> Status:
         """Write world.plan.grasp, or record why no grasp works."""
@@ -90,12 +91,15 @@ class PlanGrasp(SyncAction):
         if grid is None:
             report(self, "piece_not_seen", f"piece {choice.letter} is not known on the table", choice.letter)
             return FAILURE
+        lowest = float(grid.origin[2])
+        if not on_stand(grid, cell.layout, nominal):
+            grid = grounded(grid, self.read("map").table_z)
         # The table as measured under this piece (directly, or under the stand it rests on).
         table_z = _support(grid, cell.layout, nominal)
         support_z = table_z + (cell.layout.regrasp_stand.height if on_stand(grid, cell.layout, nominal) else 0.0)
         chains = transfer_chains(grid.cells, choice.cells, assembly.occupied, cell.layout)
         if chains and chains[0]:
-            return self._plan_flip(cell, plan, grid, chains, table_z)
+            return self._plan_flip(cell, plan, grid, chains, table_z, float(grid.origin[2]) - lowest)
         # Room for the rest of the build too: pieces interlocked in a layer have none when each is centred as it
         # comes (a Z between a B and an L, cube seeds 40107, 40279, 40284).
         future = completion_after(assembly.figure_cells, [(p.letter, p.cells) for p in assembly.placed],
@@ -152,8 +156,9 @@ class PlanGrasp(SyncAction):
         report(self, code, why, choice.letter)
         return FAILURE
 
-    def _plan_flip(self, cell, plan, grid, chains, table_z: float) -> Status:
-        """The first flip of the first chain the arm can execute."""
+    def _plan_flip(self, cell, plan, grid, chains, table_z: float, raised: float) -> Status:
+        """The first flip of the first chain the arm can execute; `raised` (m) is how far `grounded` lifted the
+        grid off the piece's estimate."""
         choice, pieces, assembly = plan.placement, self.read("pieces"), self.read("assembly")
         estimate = pieces.estimates[choice.letter]
         occupant = stand_occupant(pieces, assembly, cell.layout, choice.letter)
@@ -172,7 +177,8 @@ class PlanGrasp(SyncAction):
             if key in tried:
                 continue
             tried.add(key)
-            grasp, code = plan_flip(cell, grid, first, np.asarray(estimate.cube_centres, dtype=float), q_now, scene,
+            centres = np.asarray(estimate.cube_centres, dtype=float) + np.array([0.0, 0.0, raised])
+            grasp, code = plan_flip(cell, grid, first, centres, q_now, scene,
                                     choice.letter, table_z, len(chain) - 1)
             if grasp is not None:
                 plan.grasp = grasp
