@@ -91,7 +91,7 @@ class PlanGrasp(SyncAction):
         if grid is None:
             report(self, "piece_not_seen", f"piece {choice.letter} is not known on the table", choice.letter)
             return FAILURE
-        lowest = float(grid.origin[2])
+        fitted_z = float(grid.origin[2])
         if not on_stand(grid, cell.layout, nominal):
             grid = grounded(grid, self.read("map").table_z)
         # The table as measured under this piece (directly, or under the stand it rests on).
@@ -99,7 +99,7 @@ class PlanGrasp(SyncAction):
         support_z = table_z + (cell.layout.regrasp_stand.height if on_stand(grid, cell.layout, nominal) else 0.0)
         chains = transfer_chains(grid.cells, choice.cells, assembly.occupied, cell.layout)
         if chains and chains[0]:
-            return self._plan_flip(cell, plan, grid, chains, table_z, float(grid.origin[2]) - lowest)
+            return self._plan_flip(cell, plan, grid, chains, table_z, float(grid.origin[2]) - fitted_z)
         # Room for the rest of the build too: pieces interlocked in a layer have none when each is centred as it
         # comes (a Z between a B and an L, cube seeds 40107, 40279, 40284).
         future = completion_after(assembly.figure_cells, [(p.letter, p.cells) for p in assembly.placed],
