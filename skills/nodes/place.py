@@ -92,11 +92,12 @@ class PlanGrasp(SyncAction):
             report(self, "piece_not_seen", f"piece {choice.letter} is not known on the table", choice.letter)
             return FAILURE
         fitted_z = float(grid.origin[2])
-        if not on_stand(grid, cell.layout, nominal):
+        stand_rest = on_stand(grid, cell.layout, nominal)
+        if not stand_rest:
             grid = grounded(grid, self.read("map").table_z)
         # The table as measured under this piece (directly, or under the stand it rests on).
         table_z = _support(grid, cell.layout, nominal)
-        support_z = table_z + (cell.layout.regrasp_stand.height if on_stand(grid, cell.layout, nominal) else 0.0)
+        support_z = table_z + (cell.layout.regrasp_stand.height if stand_rest else 0.0)
         chains = transfer_chains(grid.cells, choice.cells, assembly.occupied, cell.layout)
         if chains and chains[0]:
             return self._plan_flip(cell, plan, grid, chains, table_z, float(grid.origin[2]) - fitted_z)
