@@ -78,8 +78,8 @@ def resting_grid(cube_centres: np.ndarray, cube_size: float, table_z: float) -> 
     return RestingGrid(yaw, origin, cells, cube_size)
 
 
-# m a resting piece's measured bottom may read below the measured table before it is taken as a misfit: piece
-# bottoms scatter by ~0.5 mm about the table's median (perception benchmark), a tilted fit's lowest cube by more.
+# m a resting piece's measured bottom may read below the measured table before it is taken as a misfit: fitted
+# poses are 0.46 mm off at the median (perception benchmark), a tilted fit's lowest cube much more (101235: 3.4 mm).
 GROUND_TOLERANCE = 0.001
 
 

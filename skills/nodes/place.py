@@ -100,7 +100,10 @@ class PlanGrasp(SyncAction):
         support_z = table_z + (cell.layout.regrasp_stand.height if stand_rest else 0.0)
         chains = transfer_chains(grid.cells, choice.cells, assembly.occupied, cell.layout)
         if chains and chains[0]:
-            return self._plan_flip(cell, plan, grid, chains, table_z, float(grid.origin[2]) - fitted_z)
+            # The flip carries the piece's measured cubes, lifted as far as `grounded` lifted its grid.
+            lift = np.array([0.0, 0.0, float(grid.origin[2]) - fitted_z])
+            centres = np.asarray(self.read("pieces").estimates[choice.letter].cube_centres, dtype=float) + lift
+            return self._plan_flip(cell, plan, grid, chains, table_z, centres)
         # Room for the rest of the build too: pieces interlocked in a layer have none when each is centred as it
         # comes (a Z between a B and an L, cube seeds 40107, 40279, 40284).
         future = completion_after(assembly.figure_cells, [(p.letter, p.cells) for p in assembly.placed],
@@ -157,11 +160,9 @@ class PlanGrasp(SyncAction):
         report(self, code, why, choice.letter)
         return FAILURE
 
-    def _plan_flip(self, cell, plan, grid, chains, table_z: float, raised: float) -> Status:
-        """The first flip of the first chain the arm can execute; `raised` (m) is how far `grounded` lifted the
-        grid off the piece's estimate."""
+    def _plan_flip(self, cell, plan, grid, chains, table_z: float, centres: np.ndarray) -> Status:
+        """The first flip of the first chain the arm can execute, for the piece with cube centres `centres`."""
         choice, pieces, assembly = plan.placement, self.read("pieces"), self.read("assembly")
-        estimate = pieces.estimates[choice.letter]
         occupant = stand_occupant(pieces, assembly, cell.layout, choice.letter)
         if occupant is not None:
             # Another piece is (or was last seen) on the stand: look again, the chooser then moves it first.
@@ -178,9 +179,7 @@ class PlanGrasp(SyncAction):
             if key in tried:
                 continue
             tried.add(key)
-            centres = np.asarray(estimate.cube_centres, dtype=float) + np.array([0.0, 0.0, raised])
-            grasp, code = plan_flip(cell, grid, first, centres, q_now, scene,
-                                    choice.letter, table_z, len(chain) - 1)
+            grasp, code = plan_flip(cell, grid, first, centres, q_now, scene, choice.letter, table_z, len(chain) - 1)
             if grasp is not None:
                 plan.grasp = grasp
                 return SUCCESS

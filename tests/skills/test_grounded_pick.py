@@ -10,6 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from skills.nodes.base import cell_of
+from skills.nodes.cell import Cell
 from skills.nodes.flip_plan import FlipScene, pick_is_clear
 from skills.nodes.geometry import GROUND_TOLERANCE, RestingGrid, grounded, plan_transfers, resting_grid
 from skills.nodes.steps import at_height, joint_goal
@@ -78,7 +79,7 @@ def _x_run_pick_is_clear(grid: RestingGrid, cell) -> bool:
 
 
 def test_the_pick_beside_the_fixture_touches_it_as_fitted_and_clears_it_grounded():
-    cell, _ = _planned_pick(_v_beside_the_fixture(0.0, 0.0))
+    cell = Cell(arm=None, gripper=None, camera=None, observer=None)
     fitted = resting_grid(_v_beside_the_fixture(0.0034, 0.0), S, 0.0)
     assert not _x_run_pick_is_clear(fitted, cell)
     assert _x_run_pick_is_clear(grounded(fitted, 0.0), cell)
