@@ -35,6 +35,7 @@ from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT, Stand
 
 _DEPTH_MATCH = 0.005  # a model point and an observed depth this close (m, along the ray) agree
+_MIN_INCIDENCE = 0.25  # cosine between view ray and surface normal (75 deg) below which a point is not judged
 
 
 @dataclass(frozen=True)
@@ -121,11 +122,14 @@ def fuse_views(views: Sequence[DepthView], stride: int) -> tuple[np.ndarray, np.
     return points, colors, np.array([c[2] for c in clouds])
 
 
-def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView]) -> float:
+def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView], min_incidence: float = 0.0) -> float:
     # Render-and-compare: of the model points some camera should see (in its image, facing it, nothing
     # observed in front of them), the fraction where the camera saw a surface at that depth rather than
-    # through it. A wrong hypothesis puts cubes where a camera sees the table behind.
-    matched, violated = surface_agreement(model, pose, views, _DEPTH_MATCH)
+    # through it. A wrong hypothesis puts cubes where a camera sees the table behind. Faces a view sees at
+    # grazing incidence are no evidence either way: there a 0.6 mm pose error reads as a 6-19 mm return seen
+    # "through" the surface (fault trial 101118's V: 0.685 with them, 0.94 without). Measuring along the normal
+    # instead is no cure: a phantom cube's grazing sides then "match" the table behind them.
+    matched, violated = surface_agreement(model, pose, views, _DEPTH_MATCH, min_incidence=min_incidence)
     return matched / max(1, matched + violated)
 
 
@@ -333,7 +337,8 @@ def _explain_tilted(
                     # the pick's fingers met the T.
                     continue
                 hypothesis = Hypothesis(letter, -1, fit.pose, 0, 0)
-                candidates.append(_Candidate(hypothesis, fit, _coverage(models[letter], fit.pose, views)))
+                coverage = _coverage(models[letter], fit.pose, views, _MIN_INCIDENCE)
+                candidates.append(_Candidate(hypothesis, fit, coverage))
             candidates = sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
         entries.append((segment, candidates))
     # The free bar, not the grid's: assigning with the grid's 75 % coverage dropped free fits between 70 and 75 %

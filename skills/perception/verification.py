@@ -333,12 +333,13 @@ def stray_points(
 
 
 def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], tolerance: float = 0.005,
-                      subsample: int = 3, along_normal: bool = False) -> tuple[int, int]:
+                      subsample: int = 3, along_normal: bool = False, min_incidence: float = 0.0) -> tuple[int, int]:
     """Render and compare: of the model points (at `pose`) each view should see (in its image, facing it), how
     many the views saw at that depth (within `tolerance` along the ray) and how many they saw through (a return
     from farther away). Points with something nearer in front of them count as neither (hidden). With
     `along_normal`, depth differences are measured along the surface normal instead of the ray: a face seen
-    at a grazing angle and shifted by a few mm is then not "seen through"."""
+    at a grazing angle and shifted by a few mm is then not "seen through". Points whose view ray meets the surface
+    at an incidence cosine below `min_incidence` count as neither."""
     surface = apply(pose, model.surface[::subsample])
     normals = model.normals[::subsample] @ pose[:3, :3].T
     matched = violated = 0
@@ -355,11 +356,14 @@ def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], toler
         expected = z[inside]
         seen = observed > 0
         difference = observed - expected
-        if along_normal:
+        if along_normal or min_incidence > 0.0:
             rays = surface[inside] - view.camera_to_base[:3, 3]
             rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-            # Depth is along the optical axis; the ray length scales like it, so the ratio carries over.
-            difference = difference * np.abs(np.einsum("ij,ij->i", rays, normals[inside]))
+            incidence = np.abs(np.einsum("ij,ij->i", rays, normals[inside]))
+            seen &= incidence >= min_incidence
+            if along_normal:
+                # Depth is along the optical axis; the ray length scales like it, so the ratio carries over.
+                difference = difference * incidence
         matched += int(np.count_nonzero(seen & (np.abs(difference) < tolerance)))
         violated += int(np.count_nonzero(seen & (difference > tolerance)))
     return matched, violated
