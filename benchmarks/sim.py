@@ -293,7 +293,8 @@ def static_obstacles(backend: SimBackend) -> list[Obstacle]:
     m, d = backend.world.model, backend.world.data
     found = []
     for g in range(m.ngeom):
-        if m.geom_bodyid[g] == 0 and m.geom_type[g] == 6 and m.geom_contype[g]:  # 6: mjGEOM_BOX
+        collidable = m.geom_contype[g] or m.geom_conaffinity[g]  # the stand's box meets only the pads
+        if m.geom_bodyid[g] == 0 and m.geom_type[g] == 6 and collidable:  # 6: mjGEOM_BOX
             found.append(Obstacle(d.geom_xpos[g][:2].copy(), m.geom_size[g][:2].copy(),
                                   float(d.geom_xpos[g][2] + m.geom_size[g][2])))
     return found

@@ -16,7 +16,8 @@ boxes: MuJoCo's box-box collider switches a resting face contact between one and
 penetration (~20 um), and each switch kicks a piece that rests on two supports of different heights; the kicks
 kept it rocking at ~17 Hz and walking 0.1 mm/s for minutes (seed 8006: P on B, 4.7 mm in 60 s). Mesh-mesh
 contacts of the same solids keep their points (0.04 mm in 20 s). The boxes keep every other contact (table,
-fixture, pads, robot), so grasping is unchanged.
+fixture, pads, robot), so grasping is unchanged. The regrasp stand, a box itself, meets the pieces through a
+twin in the same way.
 """
 
 from __future__ import annotations
@@ -52,6 +53,9 @@ _PIECE = 'contype="2" conaffinity="5"'
 _PIECE_HULL = 'contype="16" conaffinity="16" group="3" rgba="0 0 0 0" mass="0"'
 HULL_SUFFIX = "_hull"  # piece_<letter>_<k>_hull: the convex twin of box k that meets the other pieces' twins
 _FINGER = 'contype="8" conaffinity="1"'
+# The regrasp stand: its box meets only the pads (conaffinity 8), its convex twin only the pieces' twins.
+_STAND_BOX = 'contype="0" conaffinity="8"'
+_STAND_HULL = 'contype="16" conaffinity="16" group="3" rgba="0 0 0 0"'
 # Pad-piece contacts: the piece's friction, but a stiffer, critically damped contact (4 ms) than the pieces'
 # 10 ms: the tangential compliance of a soft contact let a held piece creep ~3 mm per transfer, 0.7 mm now.
 PAD_SOLREF = (0.004, 1.0)
@@ -139,10 +143,14 @@ def _areas_mjcf(layout: CellLayout, table_z: float) -> str:
         f'size="{1.5 * s} {1.5 * s} 0.0002" rgba="0.80 0.80 0.80 1" contype="0" conaffinity="0"/>'
     )
     stand = layout.regrasp_stand
+    centre = f"{stand.center[0]} {stand.center[1]} {table_z + stand.height / 2}"
+    # The pieces rest on the stand's convex twin, not its box: a box-box contact switches between one and two
+    # corner points and kept an upright L turning ~3 deg/s (no-fault trial 100036); the box meets the pads.
     parts.append(
-        f'<geom name="regrasp_stand" type="box" pos="{stand.center[0]} {stand.center[1]} {table_z + stand.height / 2}" '
-        f'size="{stand.size[0] / 2} {stand.size[1] / 2} {stand.height / 2}" rgba="0.45 0.45 0.50 1" friction="0.7" '
-        f'{_STATIC}/>'
+        f'<geom name="regrasp_stand" type="box" pos="{centre}" size="{stand.size[0] / 2} {stand.size[1] / 2} '
+        f'{stand.height / 2}" rgba="0.45 0.45 0.50 1" friction="0.7" {_STAND_BOX}/>'
+        f'<geom name="regrasp_stand{HULL_SUFFIX}" type="mesh" mesh="regrasp_stand{HULL_SUFFIX}" pos="{centre}" '
+        f'friction="0.7" {_STAND_HULL}/>'
     )
     parts.append(calibration_board_mjcf(layout, table_z))
     h, t = layout.fixture_height, layout.fixture_thickness
@@ -160,6 +168,11 @@ def _areas_mjcf(layout: CellLayout, table_z: float) -> str:
 
 def _box_vertices(half: np.ndarray) -> str:
     return " ".join(_f(half * (sx, sy, sz)) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
+
+
+def _stand_vertices(layout: CellLayout) -> str:
+    stand = layout.regrasp_stand
+    return _box_vertices(np.array([stand.size[0] / 2, stand.size[1] / 2, stand.height / 2]))
 
 
 def _piece_hull_assets_mjcf(params: DomainParams) -> str:
@@ -221,7 +234,7 @@ def build_scene_xml(layout: CellLayout, params: DomainParams, poses: dict[str, P
     <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
     <map znear="0.01" zfar="10"/>
   </visual>
-  <asset>{_piece_hull_assets_mjcf(params)}</asset>
+  <asset>{_piece_hull_assets_mjcf(params)}<mesh name="regrasp_stand{HULL_SUFFIX}" vertex="{_stand_vertices(layout)}"/></asset>
   <worldbody>
     <light name="overhead" pos="0.3 0 1.8" dir="0 0 -1" directional="true" castshadow="false"
            diffuse="0.45 0.45 0.45" specular="0 0 0"/>
