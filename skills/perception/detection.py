@@ -30,7 +30,7 @@ from skills.perception.segmentation import (
     split_level_faces_by_color,
 )
 from skills.perception.table_plane import Plane, fit_table_plane, split_table
-from skills.perception.verification import surface_agreement
+from skills.perception.verification import judge_surface
 from skills.perception.views import DepthView
 from world_model.cell_layout import DEFAULT_LAYOUT, Stand
 
@@ -79,6 +79,10 @@ class DetectionSettings:
     prescreen_margin: float = 0.15
     min_inlier_fraction: float = 0.8
     min_coverage: float = 0.75
+    # Coverage judges only what some image frames. A fit most of whose surface lies outside every view is a
+    # letter given to a fragment: fault trial 101041's Z, slipped into the footprint at the views' edge, showed
+    # one cube, took the V (28 % framed, coverage 0.97), and the V took the Z. Right fits read 0.69 and up.
+    min_framed: float = 0.5
     # A fit in any orientation (a piece on an edge or leaning) has more freedom to explain a fragment of
     # another piece: a higher bar, and only for segments left unexplained while letters are still missing.
     min_free_points: int = 100
@@ -104,6 +108,7 @@ class _Candidate:
     hypothesis: Hypothesis
     fit: ModelFit
     coverage: float
+    framed: float = 1.0  # of the model surface facing some camera, the fraction inside a facing camera's image
 
     @property
     def score(self) -> float:
@@ -129,8 +134,14 @@ def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView], m
     # grazing incidence are no evidence either way: there a 0.6 mm pose error reads as a 6-19 mm return seen
     # "through" the surface (fault trial 101118's V: 0.685 with them, 0.94 without). Measuring along the normal
     # instead is no cure: a phantom cube's grazing sides then "match" the table behind them.
-    matched, violated = surface_agreement(model, pose, views, _DEPTH_MATCH, min_incidence=min_incidence)
-    return matched / max(1, matched + violated)
+    return _judge(model, pose, views, min_incidence)[0]
+
+
+def _judge(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView],
+           min_incidence: float = 0.0) -> tuple[float, float]:
+    # _coverage, and how much of the model any view frames (DetectionSettings.min_framed).
+    judged = judge_surface(model, pose, views, _DEPTH_MATCH, min_incidence=min_incidence)
+    return judged.matched / max(1, judged.matched + judged.violated), judged.framed
 
 
 def _fit_segment(
@@ -155,8 +166,7 @@ def _fit_segment(
     for hypothesis in hypotheses:
         model = models[hypothesis.letter]
         fit = register_to_model(points, model, hypothesis.pose, settings.registration)
-        coverage = _coverage(model, fit.pose, views)
-        candidates.append(_Candidate(hypothesis, fit, coverage))
+        candidates.append(_Candidate(hypothesis, fit, *_judge(model, fit.pose, views)))
     candidates.sort(key=lambda c: -c.score)
     return candidates
 
@@ -180,7 +190,8 @@ def hypotheses_to_fit(hypotheses: Sequence[Hypothesis], coverage: Sequence[float
 
 
 def _acceptable(candidate: _Candidate, settings: DetectionSettings) -> bool:
-    return candidate.fit.inlier_fraction >= settings.min_inlier_fraction and candidate.coverage >= settings.min_coverage
+    return (candidate.fit.inlier_fraction >= settings.min_inlier_fraction
+            and candidate.coverage >= settings.min_coverage and candidate.framed >= settings.min_framed)
 
 
 def detect_pieces(
@@ -337,8 +348,7 @@ def _explain_tilted(
                     # the pick's fingers met the T.
                     continue
                 hypothesis = Hypothesis(letter, -1, fit.pose, 0, 0)
-                coverage = _coverage(models[letter], fit.pose, views, _MIN_INCIDENCE)
-                candidates.append(_Candidate(hypothesis, fit, coverage))
+                candidates.append(_Candidate(hypothesis, fit, *_judge(models[letter], fit.pose, views, _MIN_INCIDENCE)))
             candidates = sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
         entries.append((segment, candidates))
     # The free bar, not the grid's: assigning with the grid's 75 % coverage dropped free fits between 70 and 75 %
@@ -594,8 +604,9 @@ def _partition_by_fits(
     for k, (hypothesis, fit) in enumerate(fits):
         mine = owner == k
         part = Segment(segment.points[mine], None if segment.colors is None else segment.colors[mine])
-        coverage = _coverage(models[hypothesis.letter], fit.pose, views)
-        candidate = _Candidate(hypothesis, _refit_quality(part.points, models[hypothesis.letter], fit), coverage)
+        coverage, framed = _judge(models[hypothesis.letter], fit.pose, views)
+        candidate = _Candidate(hypothesis, _refit_quality(part.points, models[hypothesis.letter], fit), coverage,
+                               framed)
         if not _acceptable(candidate, settings):
             return []
         result.append((part, [candidate]))

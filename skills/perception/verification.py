@@ -332,6 +332,16 @@ def stray_points(
     return np.concatenate(stray) if stray else np.zeros((0, 3))
 
 
+@dataclass(frozen=True)
+class SurfaceJudgement:
+    """Render and compare of a model pose against views: points seen at depth, points seen through, and the
+    fraction of the model points facing some camera that lie inside the image of a camera they face."""
+
+    matched: int
+    violated: int
+    framed: float
+
+
 def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], tolerance: float = 0.005,
                       subsample: int = 3, along_normal: bool = False, min_incidence: float = 0.0) -> tuple[int, int]:
     """Render and compare: of the model points (at `pose`) each view should see (in its image, facing it), how
@@ -340,9 +350,18 @@ def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], toler
     `along_normal`, depth differences are measured along the surface normal instead of the ray: a face seen
     at a grazing angle and shifted by a few mm is then not "seen through". Points whose view ray meets the surface
     at an incidence cosine below `min_incidence` count as neither."""
+    judged = judge_surface(model, pose, views, tolerance, subsample, along_normal, min_incidence)
+    return judged.matched, judged.violated
+
+
+def judge_surface(model, pose: np.ndarray, views: Sequence[DepthView], tolerance: float = 0.005,
+                  subsample: int = 3, along_normal: bool = False, min_incidence: float = 0.0) -> SurfaceJudgement:
+    """`surface_agreement`'s counts, and how much of the model the views frame at all (see SurfaceJudgement)."""
     surface = apply(pose, model.surface[::subsample])
     normals = model.normals[::subsample] @ pose[:3, :3].T
     matched = violated = 0
+    faced = np.zeros(len(surface), dtype=bool)
+    framed = np.zeros(len(surface), dtype=bool)
     for view in views:
         local = apply(invert(view.camera_to_base), surface)
         facing = np.einsum("ij,ij->i", normals, view.camera_to_base[:3, 3] - surface) > 0
@@ -352,6 +371,8 @@ def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], toler
             u = np.round(k.fx * local[:, 0] / z + k.cx).astype(int, copy=False)
             v = np.round(k.fy * local[:, 1] / z + k.cy).astype(int, copy=False)
         inside = facing & (z > 0) & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+        faced |= facing
+        framed |= inside
         observed = view.depth[v[inside], u[inside]]
         expected = z[inside]
         seen = observed > 0
@@ -366,4 +387,4 @@ def surface_agreement(model, pose: np.ndarray, views: Sequence[DepthView], toler
                 difference = difference * incidence
         matched += int(np.count_nonzero(seen & (np.abs(difference) < tolerance)))
         violated += int(np.count_nonzero(seen & (difference > tolerance)))
-    return matched, violated
+    return SurfaceJudgement(matched, violated, float(np.count_nonzero(framed)) / max(1, int(np.count_nonzero(faced))))

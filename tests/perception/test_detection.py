@@ -232,12 +232,12 @@ def test_free_fits_are_assigned_with_the_free_coverage_bar(monkeypatch):
     pose = np.eye(4)
     fit = detection.ModelFit(pose, np.eye(6) * 1e-8, 0.001, 0.9, 300)
     monkeypatch.setattr(detection, "free_hypotheses", lambda *args, **kwargs: [("T", fit)])
-    monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.72)
+    monkeypatch.setattr(detection, "_judge", lambda *args, **kwargs: (0.72, 1.0))
     segment = detection.Segment(model.surface[:200] + [0.3, -0.3, 0.12], None)
     table = Plane(np.array([0.0, 0.0, 1.0]), -0.1)
     found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0), table)
     assert [d.letter for d in found] == ["T"] and left == []
-    monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.69)
+    monkeypatch.setattr(detection, "_judge", lambda *args, **kwargs: (0.69, 1.0))
     found, left = detection._explain_tilted([segment], {"T": model}, [], settings, np.random.default_rng(0), table)
     assert found == [] and len(left) == 1
 
@@ -248,7 +248,7 @@ def test_a_free_fit_with_a_cube_below_the_table_is_refused(monkeypatch):
     model = piece_model("T")
     fit = detection.ModelFit(np.eye(4), np.eye(6) * 1e-8, 0.001, 0.9, 300)
     monkeypatch.setattr(detection, "free_hypotheses", lambda *args, **kwargs: [("T", fit)])
-    monkeypatch.setattr(detection, "_coverage", lambda *args, **kwargs: 0.82)
+    monkeypatch.setattr(detection, "_judge", lambda *args, **kwargs: (0.82, 1.0))
     segment = detection.Segment(model.surface[:200], None)
     lowest = float(model.cell_centers()[:, 2].min())
     for table_z, seen in ((lowest - model.cube_size / 2, True), (lowest - model.cube_size / 2 + 0.004, True),
