@@ -130,10 +130,11 @@ def fuse_views(views: Sequence[DepthView], stride: int) -> tuple[np.ndarray, np.
 def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView], min_incidence: float = 0.0) -> float:
     # Render-and-compare: of the model points some camera should see (in its image, facing it, nothing
     # observed in front of them), the fraction where the camera saw a surface at that depth rather than
-    # through it. A wrong hypothesis puts cubes where a camera sees the table behind. Faces a view sees at
-    # grazing incidence are no evidence either way: there a 0.6 mm pose error reads as a 6-19 mm return seen
-    # "through" the surface (fault trial 101118's V: 0.685 with them, 0.94 without). Measuring along the normal
-    # instead is no cure: a phantom cube's grazing sides then "match" the table behind them.
+    # through it. A wrong hypothesis puts cubes where a camera sees the table behind. With `min_incidence`
+    # (the free fit's `_MIN_INCIDENCE`), faces a view sees at grazing incidence are not judged: there a 0.6 mm
+    # pose error reads as a 6-19 mm return seen "through" the surface (fault trial 101118's V: 0.685 with them,
+    # 0.94 without). The column grid keeps them: in a top-only view they are what tells letters apart, and
+    # measured along the normal instead a phantom cube's grazing sides "match" the table behind them.
     return _judge(model, pose, views, min_incidence)[0]
 
 
