@@ -88,6 +88,9 @@ class DetectionSettings:
     min_free_points: int = 100
     min_free_inlier_fraction: float = 0.85
     min_free_coverage: float = 0.7  # a piece on its edge shows grazing faces: mixed pixels at their rims
+    # The free fit's second chance, judged without grazing faces, has less evidence and a higher bar: 101118's
+    # flat V read 0.90 there; a B in a top-only view (tests/skills/look_twice.yaml) read 0.76 as an A.
+    min_grazing_free_coverage: float = 0.85
     # kiss-icp stops once an update moves the pose by less than this twist norm: 1e-3 instead of 1e-4 halves
     # the iterations (5 instead of 11 on average) with the same pose errors (17 cached scenes: median
     # 0.47 mm / 0.51 deg, p95 0.89 mm / 1.17 deg, against 0.47 / 0.57 and 0.91 / 1.23).
@@ -339,22 +342,39 @@ def _explain_tilted(
     # segments still unexplained.
     strict = replace(settings, min_inlier_fraction=settings.min_free_inlier_fraction,
                      min_coverage=settings.min_free_coverage)
-    entries = []
+    fits = []
     for segment in segments:
-        candidates = []
+        kept = []
         if len(segment.points) >= settings.min_free_points:
             for letter, fit in free_hypotheses(segment.points, models, views, rng, settings.max_fit_points):
                 if not above_support(models[letter], fit.pose, plane):
                     # Seed 70224: an upright T fitted as a column of three with one cube 12 mm below the table;
                     # the pick's fingers met the T.
                     continue
-                hypothesis = Hypothesis(letter, -1, fit.pose, 0, 0)
-                candidates.append(_Candidate(hypothesis, fit, *_judge(models[letter], fit.pose, views, _MIN_INCIDENCE)))
-            candidates = sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
-        entries.append((segment, candidates))
+                kept.append((Hypothesis(letter, -1, fit.pose, 0, 0), fit))
+        fits.append(kept)
+
+    def judged(index: int, min_incidence: float, free: set[str] | None = None) -> list[_Candidate]:
+        candidates = [_Candidate(h, fit, *_judge(models[h.letter], fit.pose, views, min_incidence))
+                      for h, fit in fits[index] if free is None or h.letter in free]
+        return sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
+
+    entries = [(segment, judged(i, 0.0)) for i, segment in enumerate(segments)]
     # The free bar, not the grid's: assigning with the grid's 75 % coverage dropped free fits between 70 and 75 %
     # (trial seed 10090: T upright on the stand, 90 % inliers, 74.7 % coverage, 0.6 mm off, "not seen").
     chosen = _assign_letters(entries, strict)
+    # A second chance for the segments still unexplained, judged without the faces the views see at grazing
+    # incidence (fault trial 101118's flat V), for the letters still free. Only then: in the first pass those
+    # faces are what tells an upright V from the P it is part of (no-fault trial 100040 swapped them).
+    left = [i for i in range(len(segments)) if i not in chosen]
+    free = set(models) - {c.hypothesis.letter for c in chosen.values()}
+    if left and free:
+        second_bar = replace(strict, min_coverage=settings.min_grazing_free_coverage)
+        second = [(segments[i], [c for c in judged(i, _MIN_INCIDENCE, free) if _acceptable(c, second_bar)])
+                  for i in left]
+        for k, candidate in _assign_letters(second, second_bar).items():
+            chosen[left[k]] = candidate
+            entries[left[k]] = second[k]
     detections = [_detection(chosen[i], entries[i][1]) for i in sorted(chosen)]
     return detections, [segment for i, (segment, _) in enumerate(entries) if i not in chosen]
 

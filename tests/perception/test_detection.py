@@ -281,3 +281,45 @@ def test_of_two_fits_that_share_space_the_smaller_segment_loses_its_letter():
     assert set(detection._drop_interpenetrating(inside, entries, models)) == {1}
     apart = {0: chosen_at("Z", [0.3, 0.3, 0.05]), 1: chosen_at("V", [0.3, 0.3, 0.05 + 2 * s])}
     assert set(detection._drop_interpenetrating(apart, [segment(323), segment(78)], models)) == {0, 1}
+
+
+def test_free_fits_judge_grazing_faces_first_and_skip_them_only_as_a_second_chance(monkeypatch):
+    # No-fault trial 100040: with grazing faces skipped from the start, an upright V took the P it is part of
+    # (coverage 1.0) and the P the V's segment; fault trial 101118's flat V, at 0.685 with its grazing faces,
+    # was only found without them (0.90). So the first pass judges every face, and a segment left unexplained
+    # is judged again without the grazing ones, at the higher second-chance bar, for the letters still free.
+    from skills.perception.rigid import make_transform
+
+    settings = detection.DetectionSettings()
+    models = {"V": piece_model("V"), "P": piece_model("P")}
+    places = (0.3, 0.5)  # x of the P's segment and of the V's
+    segments = [detection.Segment(models["P"].surface[:200] + [places[0], -0.3, 0.12], None),
+                detection.Segment(models["V"].surface[:200] + [places[1], -0.3, 0.12], None)]
+
+    def hypotheses(points, *args, **kwargs):
+        pose = make_transform(np.eye(3), [round(float(points[:, 0].mean()), 1), -0.3, 0.12])
+        fit = detection.ModelFit(pose, np.eye(6) * 1e-8, 0.001, 0.9, 300)
+        return [("V", fit), ("P", fit)]
+
+    # (segment, letter) -> coverage judged with grazing faces, without them.
+    coverage = {(0, "V"): (0.60, 1.00), (0, "P"): (0.93, 0.93), (1, "V"): (0.76, 0.80), (1, "P"): (0.20, 0.77)}
+    incidences = []
+
+    def judge(model, pose, views, min_incidence=0.0):
+        incidences.append(min_incidence)
+        return coverage[(places.index(round(float(pose[0, 3]), 1)), model.letter)][min_incidence > 0], 1.0
+
+    monkeypatch.setattr(detection, "free_hypotheses", hypotheses)
+    monkeypatch.setattr(detection, "_judge", judge)
+    table = Plane(np.array([0.0, 0.0, 1.0]), -0.1)
+
+    def explained():
+        found, left = detection._explain_tilted(segments, models, [], settings, np.random.default_rng(0), table)
+        return sorted((d.letter, round(float(d.pose[0, 3]), 1)) for d in found), len(left)
+
+    assert explained() == ([("P", 0.3), ("V", 0.5)], 0)
+    assert set(incidences) == {0.0}  # both explained in the first pass: no second chance
+    coverage[(1, "V")] = (0.65, 0.90)  # the V unexplained with its grazing faces: found without them
+    assert explained() == ([("P", 0.3), ("V", 0.5)], 0)
+    coverage[(1, "V")] = (0.65, 0.80)  # under the second chance's bar
+    assert explained() == ([("P", 0.3)], 1)
