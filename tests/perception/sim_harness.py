@@ -17,6 +17,7 @@ import numpy as np
 
 from drivers.sim.backend import SimBackend, make_sim
 from drivers.sim.calibration_board import BOARD_CENTER
+from skills.nodes.observers import placed_boxes
 from skills.perception.calibration import (
     BoardObservation,
     HandEyeCalibration,
@@ -180,3 +181,12 @@ def push_together(cell: SimCell, rng, skip: str | None, gap: float = 0.0005) -> 
 
 
 STAGING_CENTRE = (*DEFAULT_LAYOUT.staging.center, 0.0)
+
+# The observer's boxes for the empty fixture (its two walls, base frame), left out of a search of the footprint.
+EMPTY_FIXTURE_BOXES = placed_boxes(DEFAULT_LAYOUT, np.zeros((0, 3)))
+
+
+def orthonormal_pose(pose: np.ndarray) -> np.ndarray:
+    """`pose` with its rotation made exactly orthonormal (camera poses copied from a log to four decimals)."""
+    u, _, vt = np.linalg.svd(pose[:3, :3])
+    return make_transform(u @ vt, pose[:3, 3])

@@ -4,7 +4,7 @@ cubes; that cube took the V, 28 % of the V framed, coverage 0.97, and the true V
 took the Z. The V's pick then carried the Z, the Z's carried the V, and the run failed)."""
 
 import numpy as np
-from sim_harness import SimCell
+from sim_harness import EMPTY_FIXTURE_BOXES, SimCell, orthonormal_pose
 
 from skills.perception.detection import DetectionSettings, detect_pieces
 from skills.perception.piece_models import piece_model
@@ -23,22 +23,13 @@ CAMERAS = [make_transform(np.array(r), p) for r, p in (
 )]
 
 
-# The observer's boxes for the empty fixture (its two walls), left out of the search.
-FIXTURE = (((0.435, -0.0525, -0.017), (0.455, 0.0525, 0.028)), ((0.435, -0.0525, -0.017), (0.54, -0.0325, 0.028)))
-
-
-def _orthonormal(pose: np.ndarray) -> np.ndarray:
-    u, _, vt = np.linalg.svd(pose[:3, :3])
-    return make_transform(u @ vt, pose[:3, 3])
-
-
 def _scene():
     cell = SimCell.create(SEED)
     try:
         size = cell.sim.ground_truth().domain.pieces["Z"].cube_size
         pose = make_transform(rotation_z(Z_YAW) @ _FLIP, [*Z_XY, cell.table_z() + size / 2])
         cell.set_piece_pose("Z", pose)
-        views = cell.views([_orthonormal(c) for c in CAMERAS], cell.true_mounting())
+        views = cell.views([orthonormal_pose(c) for c in CAMERAS], cell.true_mounting())
     finally:
         cell.close()
     return pose, views
@@ -50,7 +41,7 @@ def test_a_piece_mostly_outside_the_views_gets_no_letter():
     model = piece_model("Z")
     assert judge_surface(model, pose, views).framed < 0.5  # the views frame less than half of the Z
     settings = DetectionSettings(xy_min=(Z_XY[0] - 0.08, Z_XY[1] - 0.08), xy_max=(Z_XY[0] + 0.08, Z_XY[1] + 0.08),
-                                 excluded_boxes=FIXTURE)
+                                 excluded_boxes=EMPTY_FIXTURE_BOXES)
     result = detect_pieces(views, settings)
     assert [d.letter for d in result.detections] == []
     assert len(result.unexplained) == 1  # left for a look that frames it (Perceive's search views)

@@ -7,7 +7,7 @@ the V stayed unseen, and T was set down on it)."""
 from dataclasses import replace
 
 import numpy as np
-from sim_harness import SimCell
+from sim_harness import EMPTY_FIXTURE_BOXES, SimCell, orthonormal_pose
 
 from skills.perception.detection import DetectionSettings, detect_pieces
 from skills.perception.multiview import register_views
@@ -26,15 +26,6 @@ CAMERAS = [make_transform(_DOWN, p) for p in ((0.30, 0.32, 0.50), (0.4375, 0.0, 
         ([[-0.2588, -0.8796, 0.3992], [-0.9659, 0.2357, -0.107], [0.0, -0.4132, -0.9106]], (0.0507, -0.2332, 0.4397)),
     )
 ]
-# The observer's boxes for the empty fixture (its two walls), left out of the search.
-FIXTURE = (((0.435, -0.0525, -0.017), (0.455, 0.0525, 0.028)), ((0.435, -0.0525, -0.017), (0.54, -0.0325, 0.028)))
-
-
-def _orthonormal(pose: np.ndarray) -> np.ndarray:
-    u, _, vt = np.linalg.svd(pose[:3, :3])
-    return make_transform(u @ vt, pose[:3, 3])
-
-
 def _scene():
     """The V's true pose and the look's views as the perceive skill has them: calibrated mounting, the
     benchmark's arm pose error (1.5 mm, 0.2 deg per axis) on every view, registered."""
@@ -45,7 +36,7 @@ def _scene():
         size = cell.sim.ground_truth().domain.pieces["V"].cube_size
         pose = make_transform(rotation_z(V_YAW), [*V_XY, cell.table_z() + size / 2])
         cell.set_piece_pose("V", pose)
-        views = cell.views([_orthonormal(c) for c in CAMERAS], mounting)
+        views = cell.views([orthonormal_pose(c) for c in CAMERAS], mounting)
     finally:
         cell.close()
     views = [replace(v, camera_to_base=make_transform(from_rotvec(rng.normal(0, np.radians(0.2), 3)),
@@ -58,7 +49,7 @@ def test_a_flat_piece_seen_from_above_beside_the_fixture_is_found():
     pose, views = _scene()
     assert len(views) == 6
     settings = DetectionSettings(xy_min=(V_XY[0] - 0.07, V_XY[1] - 0.07), xy_max=(V_XY[0] + 0.07, V_XY[1] + 0.07),
-                                 excluded_boxes=FIXTURE)
+                                 excluded_boxes=EMPTY_FIXTURE_BOXES)
     result = detect_pieces(views, settings, letters=("V",))
     found = {d.letter: d for d in result.detections}
     assert "V" in found, [len(s.points) for s in result.unexplained]
