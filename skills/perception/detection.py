@@ -130,20 +130,20 @@ def fuse_views(views: Sequence[DepthView], stride: int) -> tuple[np.ndarray, np.
     return points, colors, np.array([c[2] for c in clouds])
 
 
-def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView], min_incidence: float = 0.0) -> float:
+def _coverage(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView]) -> float:
     # Render-and-compare: of the model points some camera should see (in its image, facing it, nothing
     # observed in front of them), the fraction where the camera saw a surface at that depth rather than
-    # through it. A wrong hypothesis puts cubes where a camera sees the table behind. With `min_incidence`
-    # (the free fit's `_MIN_INCIDENCE`), faces a view sees at grazing incidence are not judged: there a 0.6 mm
-    # pose error reads as a 6-19 mm return seen "through" the surface (fault trial 101118's V: 0.685 with them,
-    # 0.94 without). The column grid keeps them: in a top-only view they are what tells letters apart, and
-    # measured along the normal instead a phantom cube's grazing sides "match" the table behind them.
-    return _judge(model, pose, views, min_incidence)[0]
+    # through it. A wrong hypothesis puts cubes where a camera sees the table behind.
+    return _judge(model, pose, views)[0]
 
 
 def _judge(model: PieceModel, pose: np.ndarray, views: Sequence[DepthView],
            min_incidence: float = 0.0) -> tuple[float, float]:
-    # _coverage, and how much of the model any view frames (DetectionSettings.min_framed).
+    # _coverage, and how much of the model any view frames (DetectionSettings.min_framed). With `min_incidence`
+    # (the free fit's second chance, `_MIN_INCIDENCE`), faces a view sees at grazing incidence are not judged:
+    # there a 0.6 mm pose error reads as a 6-19 mm return seen "through" the surface (fault trial 101118's V:
+    # 0.685 with them, 0.90 without). Everywhere else they are: in a top-only view they are what tells letters
+    # apart, and measured along the normal instead a phantom cube's grazing sides "match" the table behind them.
     judged = judge_surface(model, pose, views, _DEPTH_MATCH, min_incidence=min_incidence)
     return judged.matched / max(1, judged.matched + judged.violated), judged.framed
 
@@ -354,12 +354,13 @@ def _explain_tilted(
                 kept.append((Hypothesis(letter, -1, fit.pose, 0, 0), fit))
         fits.append(kept)
 
-    def judged(index: int, min_incidence: float, free: set[str] | None = None) -> list[_Candidate]:
+    def judged(index: int, bar: DetectionSettings, min_incidence: float = 0.0,
+               free: set[str] | None = None) -> list[_Candidate]:
         candidates = [_Candidate(h, fit, *_judge(models[h.letter], fit.pose, views, min_incidence))
                       for h, fit in fits[index] if free is None or h.letter in free]
-        return sorted((c for c in candidates if _acceptable(c, strict)), key=lambda c: -c.score)
+        return sorted((c for c in candidates if _acceptable(c, bar)), key=lambda c: -c.score)
 
-    entries = [(segment, judged(i, 0.0)) for i, segment in enumerate(segments)]
+    entries = [(segment, judged(i, strict)) for i, segment in enumerate(segments)]
     # The free bar, not the grid's: assigning with the grid's 75 % coverage dropped free fits between 70 and 75 %
     # (trial seed 10090: T upright on the stand, 90 % inliers, 74.7 % coverage, 0.6 mm off, "not seen").
     chosen = _assign_letters(entries, strict)
@@ -370,8 +371,7 @@ def _explain_tilted(
     free = set(models) - {c.hypothesis.letter for c in chosen.values()}
     if left and free:
         second_bar = replace(strict, min_coverage=settings.min_grazing_free_coverage)
-        second = [(segments[i], [c for c in judged(i, _MIN_INCIDENCE, free) if _acceptable(c, second_bar)])
-                  for i in left]
+        second = [(segments[i], judged(i, second_bar, _MIN_INCIDENCE, free)) for i in left]
         for k, candidate in _assign_letters(second, second_bar).items():
             chosen[left[k]] = candidate
             entries[left[k]] = second[k]
