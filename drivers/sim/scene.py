@@ -170,9 +170,11 @@ def _box_vertices(half: np.ndarray) -> str:
     return " ".join(_f(half * (sx, sy, sz)) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
 
 
-def _stand_vertices(layout: CellLayout) -> str:
+def _stand_hull_asset_mjcf(layout: CellLayout) -> str:
+    """The 8-vertex mesh of the regrasp stand, for its twin that the pieces' twins rest on."""
     stand = layout.regrasp_stand
-    return _box_vertices(np.array([stand.size[0] / 2, stand.size[1] / 2, stand.height / 2]))
+    half = np.array([stand.size[0] / 2, stand.size[1] / 2, stand.height / 2])
+    return f'<mesh name="regrasp_stand{HULL_SUFFIX}" vertex="{_box_vertices(half)}"/>'
 
 
 def _piece_hull_assets_mjcf(params: DomainParams) -> str:
@@ -234,7 +236,7 @@ def build_scene_xml(layout: CellLayout, params: DomainParams, poses: dict[str, P
     <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
     <map znear="0.01" zfar="10"/>
   </visual>
-  <asset>{_piece_hull_assets_mjcf(params)}<mesh name="regrasp_stand{HULL_SUFFIX}" vertex="{_stand_vertices(layout)}"/></asset>
+  <asset>{_piece_hull_assets_mjcf(params)}{_stand_hull_asset_mjcf(layout)}</asset>
   <worldbody>
     <light name="overhead" pos="0.3 0 1.8" dir="0 0 -1" directional="true" castshadow="false"
            diffuse="0.45 0.45 0.45" specular="0 0 0"/>

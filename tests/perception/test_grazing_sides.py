@@ -26,6 +26,8 @@ CAMERAS = [make_transform(_DOWN, p) for p in ((0.30, 0.32, 0.50), (0.4375, 0.0, 
         ([[-0.2588, -0.8796, 0.3992], [-0.9659, 0.2357, -0.107], [0.0, -0.4132, -0.9106]], (0.0507, -0.2332, 0.4397)),
     )
 ]
+
+
 def _scene():
     """The V's true pose and the look's views as the perceive skill has them: calibrated mounting, the
     benchmark's arm pose error (1.5 mm, 0.2 deg per axis) on every view, registered."""
