@@ -9,9 +9,11 @@ catches a neighbour's edge. Also prints the largest planned cube-centre error ag
 tolerance is 6 mm).
 
 Usage: .venv/bin/python benchmarks/placement_gaps.py [--orders 3] [--seed 0]
-Lookahead knows the whole build order (the shipped PlanGrasp passes the completion its planner found, which later
-choices may leave). Last line: `gaps <= 1 mm: centred <a>% vs clearance shift <b>% vs lookahead <c>% of <n>
-placements`.
+Lookahead knows the whole build order. The shipped PlanGrasp cannot: "first completion" leaves room for one
+completion of the cube that keeps the pieces placed so far (what PlanGrasp did up to session 15; later choices may
+leave it), "completions" for up to COMPLETIONS_LIMIT of them at once (the shipped rule; which completions the
+stacking order allows is not checked here). Last line: `gaps <= 1 mm: centred <a>% vs first completion <b>% vs
+completions <c>% vs lookahead <d>% of <n> placements`.
 """
 
 from __future__ import annotations
@@ -29,20 +31,27 @@ def smallest_gaps(layout, target, centres, owner) -> float | None:
     return min(gaps) if gaps else None
 
 
-def build(layout, pieces, order, mode: str) -> tuple[list[float], float]:
-    """Place `pieces` (cell lists) in `order` ("centred", "clearance shift" with the placed neighbours only, or
-    "lookahead": also leaving room for the pieces still to come); the smallest gap of each placement with a
-    neighbour, and the largest planned cube error against the cells (m)."""
+def build(layout, pieces, order, mode: str, letters=None) -> tuple[list[float], float]:
+    """Place `pieces` (cell lists of the cube, of `letters`) in `order` ("centred", "clearance shift" with the placed
+    neighbours only, "first completion" / "completions" leaving room for one / several of the cube's completions, or
+    "lookahead": for the pieces still to come); the smallest gap of each placement with a neighbour, and the
+    largest planned cube error against the cells (m)."""
     from skills.nodes.clearance import clearance_shift
     from skills.nodes.geometry import assembly_point, planned_centres
+    from skills.nodes.sequence import COMPLETIONS_LIMIT, solution_completions
+    from world_model.puzzle.figure import CUBE
 
     owner: dict = {}
     placed = []
     out, worst = [], 0.0
     for step, index in enumerate(order):
         cells = pieces[index]
-        future = [pieces[i] for i in order[step + 1:]] if mode == "lookahead" else []
-        shift = np.zeros(2) if mode == "centred" else clearance_shift(layout, cells, placed, future=future)
+        futures = [[pieces[i] for i in order[step + 1:]]] if mode == "lookahead" else []
+        if mode in ("first completion", "completions"):
+            done = [(letters[i], pieces[i]) for i in order[:step]]
+            futures = solution_completions(CUBE.cells, done, (letters[index], cells),
+                                           limit=1 if mode == "first completion" else COMPLETIONS_LIMIT)
+        shift = np.zeros(2) if mode == "centred" else clearance_shift(layout, cells, placed, futures=futures)
         centres = planned_centres(layout, cells, None, shift)
         gap = smallest_gaps(layout, cells, centres, owner)
         if gap is not None:
@@ -70,15 +79,16 @@ def main(argv: list[str] | None = None) -> int:
     board = board_of(CUBE.cells)
     solutions = [to_solution(board, ids) for ids in solution_ids(board, up_to="rotation+reflection")]
     rows = {}
-    for name in ("centred", "clearance shift", "lookahead"):
+    for name in ("centred", "clearance shift", "first completion", "completions", "lookahead"):
         gaps, worst = [], 0.0
         order_rng = np.random.default_rng(args.seed)  # the same orders for every mode
         for solution in solutions:
             pieces = [[tuple(int(v) for v in c) for c in p.cells] for p in solution]
+            letters = [p.piece for p in solution]
             for _ in range(args.orders):
                 keys = order_rng.random(len(pieces))
                 order = sorted(range(len(pieces)), key=lambda i: (min(c[2] for c in pieces[i]), keys[i]))
-                got, w = build(DEFAULT_LAYOUT, pieces, order, name)
+                got, w = build(DEFAULT_LAYOUT, pieces, order, name, letters)
                 gaps += got
                 worst = max(worst, w)
         rows[name] = (np.array(gaps) * 1000, worst * 1000)
@@ -88,9 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     for name, (g, worst) in rows.items():
         print(f"{name:16s} {len(g):6d} {np.mean(g <= 1e-6):7.1%} {np.mean(g <= 0.5):7.1%} {np.mean(g <= 1.0):7.1%} "
               f"{np.mean(g <= 1.5):7.1%} {np.median(g):7.2f} {worst:13.2f}")
-    (c, _), (b, _), (a, _) = rows["centred"], rows["clearance shift"], rows["lookahead"]
-    print(f"gaps <= 1 mm: centred {100 * np.mean(c <= 1.0):.1f}% vs clearance shift {100 * np.mean(b <= 1.0):.1f}% "
-          f"vs lookahead {100 * np.mean(a <= 1.0):.1f}% of {len(b)} placements")
+    (c, _), (f, _), (m, _), (a, _) = (rows[k] for k in ("centred", "first completion", "completions", "lookahead"))
+    print(f"gaps <= 1 mm: centred {100 * np.mean(c <= 1.0):.1f}% vs first completion {100 * np.mean(f <= 1.0):.1f}% "
+          f"vs completions {100 * np.mean(m <= 1.0):.1f}% vs lookahead {100 * np.mean(a <= 1.0):.1f}% of {len(m)} "
+          f"placements")
     return 0
 
 

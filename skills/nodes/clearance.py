@@ -26,6 +26,9 @@ from world_model.cell_layout import CellLayout
 
 Cell = tuple[int, int, int]
 CLEARANCE_MARGIN = PLACE_GAP  # m: the face gap a placement keeps to each neighbour when it can
+FUTURE_FLOOR = 0.0005  # m: a completion whose pieces cannot keep this gap with the placed pieces where they were
+# measured is not one they allow; squeezing the piece being placed to make room for it planned -0.41 and -0.22 mm
+# to a placed neighbour (seeds 101063, 101143)
 _BISECTIONS = 30
 _LOWEST_GAP = -0.02  # m: the bisection's floor (bounds alone are always satisfiable)
 
@@ -96,49 +99,79 @@ class _Axis:
         return lo
 
 
-def clearance_shift(layout: CellLayout, target: Iterable[Cell],
-                    placed: Iterable[tuple[Iterable[Cell], Iterable[float]]],
-                    table_z: float | None = None, future: Sequence[Iterable[Cell]] = ()) -> np.ndarray:
-    """The in-plane shift (m) of a centred placement of `target` that keeps its face gaps to the placed pieces
-    (given as (cells, their own shift)), to the fixture and, when given, between the `future` placements still to
-    come (free to shift later) at CLEARANCE_MARGIN where it can, else as wide as they can all be; no planned cube
-    moves more than MAX_CELL_ERROR off its cell.
-
-    Without `future` this is the single-piece rule: the margin on each side where it fits, else equal gaps."""
+def _axis_systems(layout: CellLayout, target: list[Cell], placed: list[tuple[list[Cell], np.ndarray]],
+                  table_z: float | None, future: Sequence[list[Cell]], k: int) -> _Axis:
+    """The difference-constraint system along axis `k` of the target (piece 0), the placed pieces (fixed at their
+    shifts) and one completion's `future` pieces (free)."""
     s = layout.cube_size
-    pieces = [_cells(target)] + [_cells(cells) for cells, _ in placed] + [_cells(c) for c in future]
-    fixed = {1 + i: np.asarray(list(shift), dtype=float) for i, (_, shift) in enumerate(placed)}
+    pieces = [target] + [cells for cells, _ in placed] + list(future)
+    fixed = {1 + i: shift for i, (_, shift) in enumerate(placed)}
     centred = [planned_centres(layout, cells, table_z) for cells in pieces]
     owner: dict[Cell, tuple[int, np.ndarray]] = {}
     for index, (cells, centres) in enumerate(zip(pieces, centred, strict=True)):
         for c, centre in zip(cells, centres, strict=True):
             owner.setdefault(c, (index, centre))
     face = np.asarray(layout.assembly_origin[:2], dtype=float)
+    system = _Axis(len(pieces))
+    for index, cells in enumerate(pieces):
+        if index in fixed:
+            system.low[index] = system.high[index] = float(fixed[index][k])
+            continue
+        error = centred[index][:, k] - np.array([assembly_point(layout, c, table_z)[k] for c in cells])
+        low, high = float(np.max(-MAX_CELL_ERROR - error)), float(np.min(MAX_CELL_ERROR - error))
+        system.low[index], system.high[index] = (low, high) if low <= high else (0.0, 0.0)
+    for p, cells in enumerate(pieces):
+        for c, centre in zip(cells, centred[p], strict=True):
+            n = list(c)
+            n[k] += 1
+            q, other = owner.get(tuple(n), (p, None))
+            if q != p and not (p in fixed and q in fixed) and owner[c][0] == p:
+                system.pairs.append((p, q, float(other[k] - centre[k] - s), 0 in (p, q)))
+            if c[2] == 0 and c[k] == 0 and layout.fixture_height > 0 and p not in fixed:
+                system.fixture.append((p, float(centre[k] - s / 2 - face[k]), p == 0))
+    return system
+
+
+def _common(systems: list[_Axis], gap: float, own: float) -> tuple[float, float] | None:
+    """The target's shifts that every system allows at these gaps (None: none)."""
+    low, high = -math.inf, math.inf
+    for system in systems:
+        if not system.feasible(gap, own):
+            return None
+        a, b = system.interval(0, gap, own)
+        low, high = max(low, a), min(high, b)
+    return (low, high) if low <= high + 1e-12 else None
+
+
+def clearance_shift(layout: CellLayout, target: Iterable[Cell],
+                    placed: Iterable[tuple[Iterable[Cell], Iterable[float]]],
+                    table_z: float | None = None, futures: Sequence[Sequence[Iterable[Cell]]] = ()) -> np.ndarray:
+    """The in-plane shift (m) of a centred placement of `target` that keeps its face gaps to the placed pieces
+    (given as (cells, their own shift)), to the fixture and, for each completion in `futures` (the pieces still to
+    come, free to shift later), between those pieces at CLEARANCE_MARGIN where it can, else as wide as they can
+    all be in the completion that leaves the least room; no planned cube moves more than MAX_CELL_ERROR off its
+    cell.
+
+    Without `futures` this is the single-piece rule: the margin on each side where it fits, else equal gaps. A
+    completion that cannot keep FUTURE_FLOOR along an axis with the placed pieces where they are is dropped there."""
+    target = _cells(target)
+    placed = [(_cells(cells), np.asarray(list(shift), dtype=float)) for cells, shift in placed]
+    completions = {tuple(tuple(_cells(c)) for c in sorted(future, key=sorted)) for future in futures}
+    completions = sorted(completions) or [()]
     out = np.zeros(2)
     for k in (0, 1):
-        system = _Axis(len(pieces))
-        for index, cells in enumerate(pieces):
-            if index in fixed:
-                system.low[index] = system.high[index] = float(fixed[index][k])
-                continue
-            error = centred[index][:, k] - np.array([assembly_point(layout, c, table_z)[k] for c in cells])
-            low, high = float(np.max(-MAX_CELL_ERROR - error)), float(np.min(MAX_CELL_ERROR - error))
-            system.low[index], system.high[index] = (low, high) if low <= high else (0.0, 0.0)
-        for p, cells in enumerate(pieces):
-            for c, centre in zip(cells, centred[p], strict=True):
-                n = list(c)
-                n[k] += 1
-                q, other = owner.get(tuple(n), (p, None))
-                if q != p and not (p in fixed and q in fixed) and owner[c][0] == p:
-                    system.pairs.append((p, q, float(other[k] - centre[k] - s), 0 in (p, q)))
-                if c[2] == 0 and c[k] == 0 and layout.fixture_height > 0 and p not in fixed:
-                    system.fixture.append((p, float(centre[k] - s / 2 - face[k]), p == 0))
-        if not system.feasible(_LOWEST_GAP, _LOWEST_GAP):
-            continue  # placed pieces measured far off: nothing to balance, stay centred
-        everyone = system.largest(lambda g, system=system: system.feasible(g, g))
-        own = system.largest(lambda g, system=system, everyone=everyone: system.feasible(everyone, max(g, everyone)))
+        systems = [_axis_systems(layout, target, placed, table_z, [list(c) for c in f], k) for f in completions]
+        systems = [system for system in systems if system.feasible(_LOWEST_GAP, _LOWEST_GAP)]
+        roomy = [system for system in systems if system.feasible(FUTURE_FLOOR, FUTURE_FLOOR)]
+        if len(roomy) < len(systems) and completions != [()]:
+            systems = roomy or [_axis_systems(layout, target, placed, table_z, [], k)]
+        if not systems or _common(systems, _LOWEST_GAP, _LOWEST_GAP) is None:
+            continue  # placed pieces measured far off, or completions that want opposite shifts: stay centred
+        everyone = systems[0].largest(lambda g, systems=systems: _common(systems, g, g) is not None)
+        own = systems[0].largest(lambda g, systems=systems, everyone=everyone:
+                                 _common(systems, everyone, max(g, everyone)) is not None)
         own = max(own, everyone)
-        low, high = system.interval(0, everyone - 1e-10, own - 1e-10)
+        low, high = _common(systems, everyone - 1e-10, own - 1e-10) or (0.0, 0.0)
         # A tight slot is a point up to the bisection's precision: its middle, not the end nearer centred.
         out[k] = (low + high) / 2 if high - low < 1e-6 else min(max(0.0, low), high)
     return out

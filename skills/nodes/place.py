@@ -21,7 +21,7 @@ from skills.nodes.geometry import (
     plan_transfers,
     slow_descent_start,
 )
-from skills.nodes.sequence import completion_after
+from skills.nodes.sequence import completions_after
 from skills.nodes.steps import Step, StepFailure, StepRunner, at_height, joint_goal
 from skills.nodes.transfer_check import TransferMotion, check_transfer
 from trees.engine import Condition, Param, Port, StatefulAction, Status, SyncAction, register_node
@@ -105,11 +105,12 @@ class PlanGrasp(SyncAction):
             centres = np.asarray(self.read("pieces").estimates[choice.letter].cube_centres, dtype=float) + lift
             return self._plan_flip(cell, plan, grid, chains, table_z, centres)
         # Room for the rest of the build too: pieces interlocked in a layer have none when each is centred as it
-        # comes (a Z between a B and an L, cube seeds 40107, 40279, 40284).
-        future = completion_after(assembly.figure_cells, [(p.letter, p.cells) for p in assembly.placed],
-                                  (choice.letter, choice.cells), grids, cell.layout, unseen_letters(assembly, grids))
+        # comes (a Z between a B and an L, cube seeds 40107, 40279, 40284). Room for one completion only squeezed
+        # a later piece of another against what it had shifted (seeds 100118, 101063: 0.85 and -0.41 mm planned).
+        futures = completions_after(assembly.figure_cells, [(p.letter, p.cells) for p in assembly.placed],
+                                    (choice.letter, choice.cells), grids, cell.layout, unseen_letters(assembly, grids))
         shift = clearance_shift(cell.layout, choice.cells, neighbour_shifts(assembly.placed), table_z,
-                                future=[cells for _, cells in future])
+                                futures=[[cells for _, cells in future] for future in futures])
         transfers = plan_transfers(grid, choice.cells, assembly.occupied, cell.layout, table_z=table_z, shift=shift)
         if not transfers:
             plan.rejected.add((choice.letter, choice.cells))

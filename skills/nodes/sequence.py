@@ -32,6 +32,9 @@ Cell = tuple[int, int, int]
 Step = tuple[str, tuple[Cell, ...]]
 
 
+COMPLETIONS_LIMIT = 48  # completions the clearance shift balances (the first placement of the cube has ~20, 33 solutions)
+
+
 @cache
 def figure_solutions(figure_cells: tuple[Cell, ...]) -> tuple[tuple[tuple[str, tuple[Cell, ...]], ...], ...]:
     """Every solution of the figure as ((letter, cells), ...) (cached; 11,520 for the cube)."""
@@ -193,11 +196,12 @@ def undo_depth(figure_cells: Iterable[Cell], placed: Iterable[Step], grids: Mapp
     return None
 
 
-def completion_after(figure_cells: Iterable[Cell], placed: Iterable[Step], step: Step,
-                     grids: Mapping[str, RestingGrid], layout: CellLayout,
-                     unknown: frozenset[str] = frozenset()) -> list[Step]:
-    """The steps after `step` of an executable completion that starts with it (the pieces' rests as seen, else
-    every other piece's rest doubted), for the clearance shift to leave room for; empty when none is found."""
+def completions_after(figure_cells: Iterable[Cell], placed: Iterable[Step], step: Step,
+                      grids: Mapping[str, RestingGrid], layout: CellLayout,
+                      unknown: frozenset[str] = frozenset(), limit: int = COMPLETIONS_LIMIT) -> list[list[Step]]:
+    """The steps after `step` of up to `limit` executable completions that start with it (the pieces' rests as
+    seen, else every other piece's rest doubted), for the clearance shift to leave room for; empty when none is
+    found. Each completion's cells differ from the others' (two that differ only in letters constrain alike)."""
     placed = [(k, tuple(sorted(c))) for k, c in placed]
     step = (step[0], tuple(sorted(tuple(int(v) for v in c) for c in step[1])))
     board = board_of(tuple(figure_cells))
@@ -205,10 +209,40 @@ def completion_after(figure_cells: Iterable[Cell], placed: Iterable[Step], step:
     others = frozenset(k for k in grids if k != step[0])
     for doubted in (frozenset(unknown), frozenset(unknown) | others):
         known = {k: g for k, g in grids.items() if k not in doubted}
+        found: dict[frozenset, list[Step]] = {}
         for rest in candidate_solutions(figure_cells, placed, known, layout, doubted):
-            if step not in rest:
+            key = frozenset(cells for _, cells in rest)
+            if step not in rest or key in found:
                 continue
             order = _order_from(step, rest, occupied, board, known, layout, doubted)
             if order is not None:
-                return order[1:]
+                found[key] = order[1:]
+                if len(found) == limit:
+                    break
+        if found:
+            return list(found.values())
     return []
+
+
+def solution_completions(figure_cells: Iterable[Cell], placed: Iterable[Step], step: Step,
+                         limit: int = COMPLETIONS_LIMIT) -> list[list[tuple[Cell, ...]]]:
+    """The cells of the other pieces of up to `limit` solutions of the figure that hold the `placed` pieces and
+    the `step` (letters and cells), each with distinct cells; whether the pieces' rests and the stacking order
+    allow them is not checked (completions_after does)."""
+    keep = {(k, tuple(sorted(tuple(int(v) for v in c) for c in cells))) for k, cells in [*placed, step]}
+    found: dict[frozenset, list[tuple[Cell, ...]]] = {}
+    for solution in figure_solutions(tuple(sorted(tuple(int(v) for v in c) for c in figure_cells))):
+        if keep <= set(solution):
+            rest = [cells for letter, cells in solution if (letter, cells) not in keep]
+            found.setdefault(frozenset(rest), rest)
+            if len(found) == limit:
+                break
+    return list(found.values())
+
+
+def completion_after(figure_cells: Iterable[Cell], placed: Iterable[Step], step: Step,
+                     grids: Mapping[str, RestingGrid], layout: CellLayout,
+                     unknown: frozenset[str] = frozenset()) -> list[Step]:
+    """The steps after `step` of one executable completion that starts with it (see completions_after)."""
+    found = completions_after(figure_cells, placed, step, grids, layout, unknown, limit=1)
+    return found[0] if found else []

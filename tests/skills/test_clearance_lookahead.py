@@ -9,13 +9,14 @@ from hypothesis import strategies as st
 
 from skills.nodes.clearance import clearance_shift, face_gaps
 from skills.nodes.geometry import planned_centres
+from skills.nodes.sequence import COMPLETIONS_LIMIT, solution_completions
 from world_model.cell_layout import DEFAULT_LAYOUT as LAYOUT
 from world_model.puzzle.board import board_of
 from world_model.puzzle.figure import CUBE
 from world_model.puzzle.solver import solution_ids, to_solution
 
-SOLUTIONS = [[[tuple(int(v) for v in c) for c in p.cells] for p in to_solution(board_of(CUBE.cells), ids)]
-             for ids in solution_ids(board_of(CUBE.cells), up_to="rotation+reflection")]
+PLACEMENTS = [to_solution(board_of(CUBE.cells), ids) for ids in solution_ids(board_of(CUBE.cells), up_to="rotation+reflection")]
+SOLUTIONS = [[[tuple(int(v) for v in c) for c in p.cells] for p in solution] for solution in PLACEMENTS]
 
 # The build of seeds 40107, 40279 and 40284 (the DQN's order), from their logs.
 SEED_40107 = [
@@ -38,7 +39,7 @@ def build(pieces, lookahead: bool) -> list[float]:
     """Each placement's smallest gap when `pieces` are placed in order, with or without the rest in view."""
     placed, owner, out = [], {}, []
     for i, cells in enumerate(pieces):
-        shift = clearance_shift(LAYOUT, cells, placed, future=pieces[i + 1:] if lookahead else ())
+        shift = clearance_shift(LAYOUT, cells, placed, futures=[pieces[i + 1:]] if lookahead else ())
         centres = planned_centres(LAYOUT, cells, None, shift)
         out.append(smallest_gap(cells, centres, owner))
         placed.append((cells, shift))
@@ -53,10 +54,49 @@ def test_the_interlocked_z_has_room_only_with_the_rest_in_view():
     assert min(ahead[1:]) > 0.001
 
 
+def build_with_completions(index: int, order: list[int], limit: int) -> list[float]:
+    """Each placement's smallest gap when solution `index` is built in `order`, each shifted with room for up to
+    `limit` of the cube's completions that keep the pieces placed so far (the build's own among them or not)."""
+    pieces, letters = SOLUTIONS[index], [p.piece for p in PLACEMENTS[index]]
+    placed, owner, out = [], {}, []
+    for step, i in enumerate(order):
+        done = [(letters[j], pieces[j]) for j in order[:step]]
+        futures = solution_completions(CUBE.cells, done, (letters[i], pieces[i]), limit=limit)
+        shift = clearance_shift(LAYOUT, pieces[i], placed, futures=futures)
+        centres = planned_centres(LAYOUT, pieces[i], None, shift)
+        out.append(smallest_gap(pieces[i], centres, owner))
+        placed.append((pieces[i], shift))
+        owner.update(zip(pieces[i], centres, strict=True))
+    return out
+
+
+# Builds in which room for the first completion the solver lists planned no gap at all to a placed neighbour
+# (benchmarks/placement_gaps.py --orders 1; solution index, build order). In trials the same: the first piece was
+# shifted 3 mm for one completion, and the build went on by another (seeds 101063, 101143: -0.41 and -0.22 mm).
+SQUEEZED_BY_ONE_COMPLETION = [(35, [0, 4, 2, 3, 6, 5, 1]), (59, [0, 5, 3, 4, 6, 1, 2]), (85, [5, 4, 0, 1, 3, 6, 2])]
+
+
+def test_room_for_every_completion_keeps_a_millimetre_where_room_for_one_kept_none():
+    for index, order in SQUEEZED_BY_ONE_COMPLETION:
+        assert min(build_with_completions(index, order, limit=1)[1:]) < 1e-6
+        assert min(build_with_completions(index, order, limit=COMPLETIONS_LIMIT)[1:]) > 0.0009
+
+
+def test_a_completion_the_placed_pieces_leave_no_room_for_is_dropped():
+    # Along x, a future cube at (1, 2, 0) between two placed cubes shifted 2.8 mm towards it has 0.2 mm a side:
+    # that completion is not one the placed pieces allow. Balancing against it would leave the target centred.
+    placed = [([(2, 0, 0)], (-0.002, 0.0)), ([(0, 2, 0)], (0.0028, 0.0)), ([(2, 2, 0)], (-0.0028, 0.0))]
+    target = [(0, 0, 0), (0, 1, 0)]
+    roomy, squeezed = [[(1, 0, 0)]], [[(1, 0, 0)], [(1, 2, 0)]]
+    alone = clearance_shift(LAYOUT, target, placed, futures=[roomy])
+    assert alone[0] < -0.001  # the target makes room for the cube at (1, 0, 0)
+    assert (clearance_shift(LAYOUT, target, placed, futures=[roomy, squeezed]) == alone).all()
+
+
 def test_without_a_future_the_shift_is_the_single_piece_rule():
     cells = SEED_40107[3]
     placed = [(p, (0.0, 0.0)) for p in SEED_40107[:3]]
-    assert (clearance_shift(LAYOUT, cells, placed) == clearance_shift(LAYOUT, cells, placed, future=[])).all()
+    assert (clearance_shift(LAYOUT, cells, placed) == clearance_shift(LAYOUT, cells, placed, futures=[[]])).all()
 
 
 @given(st.integers(0, len(SOLUTIONS) - 1), st.randoms(use_true_random=False))
