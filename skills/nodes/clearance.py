@@ -27,8 +27,7 @@ from world_model.cell_layout import CellLayout
 Cell = tuple[int, int, int]
 CLEARANCE_MARGIN = PLACE_GAP  # m: the face gap a placement keeps to each neighbour when it can
 FUTURE_FLOOR = 0.0005  # m: a completion whose pieces cannot keep this gap with the placed pieces where they were
-# measured is not one they allow; squeezing the piece being placed to make room for it planned -0.41 and -0.22 mm
-# to a placed neighbour (seeds 101063, 101143)
+# measured leaves the max-min to the completions that can, when some can
 _BISECTIONS = 30
 _LOWEST_GAP = -0.02  # m: the bisection's floor (bounds alone are always satisfiable)
 
@@ -153,7 +152,8 @@ def clearance_shift(layout: CellLayout, target: Iterable[Cell],
     cell.
 
     Without `futures` this is the single-piece rule: the margin on each side where it fits, else equal gaps. A
-    completion that cannot keep FUTURE_FLOOR along an axis with the placed pieces where they are is dropped there."""
+    completion that cannot keep FUTURE_FLOOR along an axis with the placed pieces where they are is dropped there
+    when another one can."""
     target = _cells(target)
     placed = [(_cells(cells), np.asarray(list(shift), dtype=float)) for cells, shift in placed]
     completions = {tuple(tuple(_cells(c)) for c in sorted(future, key=sorted)) for future in futures}
@@ -162,9 +162,9 @@ def clearance_shift(layout: CellLayout, target: Iterable[Cell],
     for k in (0, 1):
         systems = [_axis_systems(layout, target, placed, table_z, [list(c) for c in f], k) for f in completions]
         systems = [system for system in systems if system.feasible(_LOWEST_GAP, _LOWEST_GAP)]
-        roomy = [system for system in systems if system.feasible(FUTURE_FLOOR, FUTURE_FLOOR)]
-        if len(roomy) < len(systems) and completions != [()]:
-            systems = roomy or [_axis_systems(layout, target, placed, table_z, [], k)]
+        # Only beside a completion that has room: when none has, the build takes one of them and needs what room
+        # there is (seeds 102007, 102011: L, planned without its only completion, left Z 0.07 mm to B).
+        systems = [system for system in systems if system.feasible(FUTURE_FLOOR, FUTURE_FLOOR)] or systems
         if not systems or _common(systems, _LOWEST_GAP, _LOWEST_GAP) is None:
             continue  # placed pieces measured far off, or completions that want opposite shifts: stay centred
         everyone = systems[0].largest(lambda g, systems=systems: _common(systems, g, g) is not None)
