@@ -93,6 +93,20 @@ def test_a_completion_the_placed_pieces_leave_no_room_for_is_dropped():
     assert (clearance_shift(LAYOUT, target, placed, futures=[roomy, squeezed]) == alone).all()
 
 
+def test_the_only_completion_is_kept_even_short_of_room():
+    # Fresh seed 102007: V and B placed (shifts as Verify measured them), L next; its only completion holds the Z
+    # between L's and B's upper cubes, which cannot keep 0.5 mm. Dropped, L stayed centred in y and left Z 0.07 mm.
+    placed = [(SEED_40107[0], (0.00134, 0.00152)), (SEED_40107[1], (-0.00057, 0.00065))]
+    rest = SEED_40107[3:]
+    shift = clearance_shift(LAYOUT, SEED_40107[2], placed, futures=[rest])
+    assert abs(shift[1] + 0.00075) < 1e-6  # L as far from Z as its 4.5 mm cell-error bound allows
+    placed.append((SEED_40107[2], tuple(shift)))
+    owner = {c: x for cells, sh in placed for c, x in zip(cells, planned_centres(LAYOUT, cells, None, sh), strict=True)}
+    z_shift = clearance_shift(LAYOUT, SEED_40107[3], placed, futures=[rest[1:]])
+    z_gap = smallest_gap(SEED_40107[3], planned_centres(LAYOUT, SEED_40107[3], None, z_shift), owner)
+    assert z_gap > 0.0003
+
+
 def test_without_a_future_the_shift_is_the_single_piece_rule():
     cells = SEED_40107[3]
     placed = [(p, (0.0, 0.0)) for p in SEED_40107[:3]]
