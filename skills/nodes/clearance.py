@@ -87,20 +87,21 @@ class _Axis:
         low = self._distances(edges, 0, reverse=True)
         return -low[index + 1], high[index + 1]
 
-    def largest(self, test) -> float:
-        """The largest gap in [_LOWEST_GAP, CLEARANCE_MARGIN] that `test` accepts (bisection)."""
-        if test(CLEARANCE_MARGIN):
-            return CLEARANCE_MARGIN
-        lo, hi = _LOWEST_GAP, CLEARANCE_MARGIN
-        for _ in range(_BISECTIONS):
-            mid = (lo + hi) / 2
-            lo, hi = (mid, hi) if test(mid) else (lo, mid)
-        return lo
+
+def _largest(test) -> float:
+    """The largest gap in [_LOWEST_GAP, CLEARANCE_MARGIN] that `test` accepts (bisection)."""
+    if test(CLEARANCE_MARGIN):
+        return CLEARANCE_MARGIN
+    lo, hi = _LOWEST_GAP, CLEARANCE_MARGIN
+    for _ in range(_BISECTIONS):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if test(mid) else (lo, mid)
+    return lo
 
 
 def _axis_systems(layout: CellLayout, target: list[Cell], placed: list[tuple[list[Cell], np.ndarray]],
-                  table_z: float | None, future: Sequence[list[Cell]], k: int) -> _Axis:
-    """The difference-constraint system along axis `k` of the target (piece 0), the placed pieces (fixed at their
+                  table_z: float | None, future: Sequence[list[Cell]]) -> tuple[_Axis, _Axis]:
+    """The difference-constraint systems along x and y of the target (piece 0), the placed pieces (fixed at their
     shifts) and one completion's `future` pieces (free)."""
     s = layout.cube_size
     pieces = [target] + [cells for cells, _ in placed] + list(future)
@@ -111,24 +112,25 @@ def _axis_systems(layout: CellLayout, target: list[Cell], placed: list[tuple[lis
         for c, centre in zip(cells, centres, strict=True):
             owner.setdefault(c, (index, centre))
     face = np.asarray(layout.assembly_origin[:2], dtype=float)
-    system = _Axis(len(pieces))
-    for index, cells in enumerate(pieces):
-        if index in fixed:
-            system.low[index] = system.high[index] = float(fixed[index][k])
-            continue
-        error = centred[index][:, k] - np.array([assembly_point(layout, c, table_z)[k] for c in cells])
-        low, high = float(np.max(-MAX_CELL_ERROR - error)), float(np.min(MAX_CELL_ERROR - error))
-        system.low[index], system.high[index] = (low, high) if low <= high else (0.0, 0.0)
-    for p, cells in enumerate(pieces):
-        for c, centre in zip(cells, centred[p], strict=True):
-            n = list(c)
-            n[k] += 1
-            q, other = owner.get(tuple(n), (p, None))
-            if q != p and not (p in fixed and q in fixed) and owner[c][0] == p:
-                system.pairs.append((p, q, float(other[k] - centre[k] - s), 0 in (p, q)))
-            if c[2] == 0 and c[k] == 0 and layout.fixture_height > 0 and p not in fixed:
-                system.fixture.append((p, float(centre[k] - s / 2 - face[k]), p == 0))
-    return system
+    systems = (_Axis(len(pieces)), _Axis(len(pieces)))
+    for k, system in enumerate(systems):
+        for index, cells in enumerate(pieces):
+            if index in fixed:
+                system.low[index] = system.high[index] = float(fixed[index][k])
+                continue
+            error = centred[index][:, k] - np.array([assembly_point(layout, c, table_z)[k] for c in cells])
+            low, high = float(np.max(-MAX_CELL_ERROR - error)), float(np.min(MAX_CELL_ERROR - error))
+            system.low[index], system.high[index] = (low, high) if low <= high else (0.0, 0.0)
+        for p, cells in enumerate(pieces):
+            for c, centre in zip(cells, centred[p], strict=True):
+                n = list(c)
+                n[k] += 1
+                q, other = owner.get(tuple(n), (p, None))
+                if q != p and not (p in fixed and q in fixed) and owner[c][0] == p:
+                    system.pairs.append((p, q, float(other[k] - centre[k] - s), 0 in (p, q)))
+                if c[2] == 0 and c[k] == 0 and layout.fixture_height > 0 and p not in fixed:
+                    system.fixture.append((p, float(centre[k] - s / 2 - face[k]), p == 0))
+    return systems
 
 
 def _common(systems: list[_Axis], gap: float, own: float) -> tuple[float, float] | None:
@@ -158,18 +160,18 @@ def clearance_shift(layout: CellLayout, target: Iterable[Cell],
     placed = [(_cells(cells), np.asarray(list(shift), dtype=float)) for cells, shift in placed]
     completions = {tuple(tuple(_cells(c)) for c in sorted(future, key=sorted)) for future in futures}
     completions = sorted(completions) or [()]
+    both = [_axis_systems(layout, target, placed, table_z, [list(c) for c in f]) for f in completions]
     out = np.zeros(2)
     for k in (0, 1):
-        systems = [_axis_systems(layout, target, placed, table_z, [list(c) for c in f], k) for f in completions]
-        systems = [system for system in systems if system.feasible(_LOWEST_GAP, _LOWEST_GAP)]
+        systems = [axes[k] for axes in both if axes[k].feasible(_LOWEST_GAP, _LOWEST_GAP)]
         # Only beside a completion that has room: when none has, the build takes one of them and needs what room
         # there is (seeds 102007, 102011: L, planned without its only completion, left Z 0.07 mm to B).
         systems = [system for system in systems if system.feasible(FUTURE_FLOOR, FUTURE_FLOOR)] or systems
         if not systems or _common(systems, _LOWEST_GAP, _LOWEST_GAP) is None:
             continue  # placed pieces measured far off, or completions that want opposite shifts: stay centred
-        everyone = systems[0].largest(lambda g, systems=systems: _common(systems, g, g) is not None)
-        own = systems[0].largest(lambda g, systems=systems, everyone=everyone:
-                                 _common(systems, everyone, max(g, everyone)) is not None)
+        everyone = _largest(lambda g, systems=systems: _common(systems, g, g) is not None)
+        own = _largest(lambda g, systems=systems, everyone=everyone:
+                       _common(systems, everyone, max(g, everyone)) is not None)
         own = max(own, everyone)
         low, high = _common(systems, everyone - 1e-10, own - 1e-10) or (0.0, 0.0)
         # A tight slot is a point up to the bisection's precision: its middle, not the end nearer centred.

@@ -238,11 +238,3 @@ def solution_completions(figure_cells: Iterable[Cell], placed: Iterable[Step], s
             if len(found) == limit:
                 break
     return list(found.values())
-
-
-def completion_after(figure_cells: Iterable[Cell], placed: Iterable[Step], step: Step,
-                     grids: Mapping[str, RestingGrid], layout: CellLayout,
-                     unknown: frozenset[str] = frozenset()) -> list[Step]:
-    """The steps after `step` of one executable completion that starts with it (see completions_after)."""
-    found = completions_after(figure_cells, placed, step, grids, layout, unknown, limit=1)
-    return found[0] if found else []

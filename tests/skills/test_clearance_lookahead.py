@@ -124,7 +124,7 @@ def test_a_completion_fills_the_figure_after_the_step():
     import numpy as np
 
     from skills.nodes.geometry import RestingGrid
-    from skills.nodes.sequence import completion_after
+    from skills.nodes.sequence import completions_after
     from world_model.puzzle.rotations import normalize
 
     placed = [("V", tuple(SEED_40107[0]))]
@@ -132,7 +132,7 @@ def test_a_completion_fills_the_figure_after_the_step():
     letters = "VBLZAPT"
     grids = {k: RestingGrid(0.0, np.zeros(3), normalize(cells), LAYOUT.cube_size)
              for k, cells in zip(letters, SEED_40107, strict=True) if k != "V"}
-    rest = completion_after(CUBE.cells, placed, step, grids, LAYOUT)
+    rest = completions_after(CUBE.cells, placed, step, grids, LAYOUT, limit=1)[0]
     assert sorted(k for k, _ in rest) == sorted("LZAPT")
     filled = {c for _, cells in [*placed, step, *rest] for c in cells}
     assert filled == set(CUBE.cells)
