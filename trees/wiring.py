@@ -358,10 +358,13 @@ class FaultFilteredObserver:
         self.faulty = faulty
         if hasattr(inner, "observe_placed"):  # Verify asks for it only when the observer has it
             self.observe_placed = self._observe_placed
-        if hasattr(inner, "check_assembly"):
-            # The fault plan's perception faults act on detections; the whole-assembly check fits no detections,
-            # so it passes through unchanged (a blacked-out camera still reaches it as blank frames).
-            self.check_assembly = inner.check_assembly
+        # The fault plan's perception faults act on detections; the whole-assembly check and the stray points fit
+        # none, so they pass through unchanged (a blacked-out camera still reaches them as blank frames). Without
+        # stray_points every fault trial's Verify went without that check: fault seed 103106's V, set down with
+        # one cube a layer too high, passed, and A came down on it.
+        for name in ("check_assembly", "stray_points"):
+            if hasattr(inner, name):
+                setattr(self, name, getattr(inner, name))
 
     def observe(self, views: list, letters: tuple[str, ...], assembly_top: float | None = None,
                 placed_centres: np.ndarray | None = None) -> list:

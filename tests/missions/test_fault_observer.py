@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from skills.nodes.cell import PieceObservation
+from skills.nodes.observers import CameraObserver
 from trees.wiring import FaultFilteredObserver
 
 
@@ -44,3 +45,14 @@ def test_an_observer_without_the_assembly_search_is_asked_without_it():
     observer = FaultFilteredObserver(_OldCamera(), _NoFaults())
     assert observer.observe([], ("V",), assembly_top=0.08, placed_centres=np.zeros((4, 3))) == []
     assert not hasattr(observer, "check_assembly")
+
+
+def test_every_camera_check_reaches_verify_through_the_filter():
+    # Fault seed 103106: stray_points was not forwarded, so Verify in every fault trial skipped it.
+    methods = [name for name in vars(CameraObserver) if not name.startswith("_") and callable(vars(CameraObserver)[name])]
+    assert {"observe", "observe_placed", "stray_points", "check_assembly"} <= set(methods)
+    camera = type("FullCamera", (), {name: (lambda self, *a, _n=name, **k: _n) for name in methods})()
+    observer = FaultFilteredObserver(camera, _NoFaults())
+    for name in methods:
+        assert hasattr(observer, name), name
+    assert observer.stray_points([], np.zeros((0, 3)), np.zeros((1, 3))) == "stray_points"
