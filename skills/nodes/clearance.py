@@ -80,10 +80,12 @@ class _Axis:
         dist = self._distances(self._edges(gap, own), 0, reverse=False)
         return dist is not None and dist[0] >= -1e-12
 
-    def interval(self, index: int, gap: float, own: float) -> tuple[float, float]:
-        """The feasible values of piece `index` at these gaps."""
+    def interval(self, index: int, gap: float, own: float) -> tuple[float, float] | None:
+        """The feasible values of piece `index` at these gaps (None: the constraints do not hold together)."""
         edges = self._edges(gap, own)
         high = self._distances(edges, 0, reverse=False)
+        if high is None or high[0] < -1e-12:
+            return None
         low = self._distances(edges, 0, reverse=True)
         return -low[index + 1], high[index + 1]
 
@@ -137,10 +139,10 @@ def _common(systems: list[_Axis], gap: float, own: float) -> tuple[float, float]
     """The target's shifts that every system allows at these gaps (None: none)."""
     low, high = -math.inf, math.inf
     for system in systems:
-        if not system.feasible(gap, own):
+        allowed = system.interval(0, gap, own)
+        if allowed is None:
             return None
-        a, b = system.interval(0, gap, own)
-        low, high = max(low, a), min(high, b)
+        low, high = max(low, allowed[0]), min(high, allowed[1])
     return (low, high) if low <= high + 1e-12 else None
 
 
